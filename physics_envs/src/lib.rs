@@ -1,1 +1,25 @@
-//! placeholder
+//! rapier3d re-implementations of the benchmark robots and their task families.
+//!
+//! A [`Problem`] is one benchmark (maze2d, cheetah-vel, ...): it knows its dimensions, episode
+//! length and tasks, and builds an [`Env`] for a task. Robots (`robots/`) are rapier scenes built
+//! from data files in `assets/`; task families (`tasks/`) add the task parameter, the reward and
+//! the success test on top. [`VecEnv`] steps many environments on all cores.
+
+pub mod assets;
+pub mod env;
+pub mod error;
+pub mod maze_layout;
+pub mod problem;
+pub mod robots;
+pub mod seeding;
+pub mod tasks;
+pub mod time_limit;
+pub mod vec_env;
+
+pub use env::{Env, Fault, Privileged, Step};
+pub use error::{EnvError, ProblemError};
+pub use maze_layout::MazeLayout;
+pub use problem::{
+    EnvOptions, PROBLEM_IDS, Problem, ProblemSpec, RewardVariant, Split, Task, problem,
+};
+pub use vec_env::VecEnv;

@@ -1,0 +1,76 @@
+//! Errors of the environment layer: each names the problem, field or value at fault.
+
+use thiserror::Error;
+
+/// An environment refused a call.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EnvError {
+    /// The action vector has the wrong length.
+    #[error("action has {got} entries, the environment expects {expected}")]
+    ActionDim {
+        /// Entries the environment expects.
+        expected: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// A NaN or infinite action entry: stepping on it would poison the episode.
+    #[error("action[{index}] = {value} is not finite")]
+    NonFiniteAction {
+        /// Position in the action vector.
+        index: usize,
+        /// The offending value.
+        value: f32,
+    },
+    /// `step` was called before `reset`, or after the episode ended.
+    #[error("step called on an episode that is not running (call reset first)")]
+    NotRunning,
+}
+
+/// A problem or one of its assets could not be provided.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ProblemError {
+    /// The id is not one of [`crate::PROBLEM_IDS`].
+    #[error("unknown problem '{id}' (known: {known})")]
+    Unknown {
+        /// The id asked for.
+        id: String,
+        /// The known ids, comma separated.
+        known: String,
+    },
+    /// The id is registered but its environment is not implemented yet.
+    #[error("problem '{id}' is not implemented yet (implemented: {implemented})")]
+    NotImplemented {
+        /// The id asked for.
+        id: String,
+        /// The implemented ids, comma separated.
+        implemented: String,
+    },
+    /// An asset file is malformed.
+    #[error("asset {file}: {message}")]
+    Asset {
+        /// The asset's path under `assets/`.
+        file: String,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// A task index outside the problem's task list.
+    #[error("problem '{problem}' has {count} tasks, task {index} does not exist")]
+    TaskIndex {
+        /// The problem id.
+        problem: String,
+        /// Number of tasks.
+        count: usize,
+        /// The index asked for.
+        index: usize,
+    },
+    /// A reward variant the problem does not define.
+    #[error("problem '{problem}' has no '{variant}' reward (available: {available})")]
+    RewardVariant {
+        /// The problem id.
+        problem: String,
+        /// The variant asked for.
+        variant: String,
+        /// The variants it has.
+        available: String,
+    },
+}

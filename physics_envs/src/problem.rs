@@ -1,0 +1,200 @@
+//! The problem registry: every benchmark of the paper by id, with its dimensions and tasks.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::tasks::maze_goal::Maze2d;
+use crate::{Env, ProblemError};
+
+/// The problem ids, in the paper's order of presentation.
+pub const PROBLEM_IDS: [&str; 7] = [
+    "cheetah-vel",
+    "ant-dir",
+    "ml1-reach",
+    "ml1-push",
+    "ml1-pick-place",
+    "ml10",
+    "maze2d",
+];
+
+/// Whether a task is used for training or held out for zero-shot evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// Seen during training.
+    Train,
+    /// Unseen: only evaluated (and, for Trajectory-DT, prompted from its prompt set).
+    Test,
+}
+
+impl fmt::Display for Split {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Split::Train => "train",
+            Split::Test => "test",
+        })
+    }
+}
+
+/// One task of a problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Task {
+    /// Index in the problem's task list (the paper's task index).
+    pub index: usize,
+    /// The task parameter c (goal velocity, direction, target position, goal cell).
+    pub param: Vec<f32>,
+    /// Train or test.
+    pub split: Split,
+}
+
+/// The per-step reward shape of a problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardVariant {
+    /// An indicator of being in the goal region (maze2d-medium-v1).
+    Sparse,
+    /// A shaped reward (maze2d-medium-dense-v1: exp(−distance)).
+    Dense,
+}
+
+impl fmt::Display for RewardVariant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RewardVariant::Sparse => "sparse",
+            RewardVariant::Dense => "dense",
+        })
+    }
+}
+
+/// Static description of a problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProblemSpec {
+    /// Registry id, e.g. `maze2d`.
+    pub id: String,
+    /// Human-readable name, as in the paper's tables.
+    pub name: String,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub act_dim: usize,
+    /// Task-parameter length dim(c).
+    pub task_dim: usize,
+    /// Steps per episode (time limit).
+    pub episode_len: usize,
+    /// All tasks, train and test, in index order.
+    pub tasks: Vec<Task>,
+    /// Reward variants the problem offers; the first is the default.
+    pub reward_variants: Vec<RewardVariant>,
+    /// Returns-to-go are divided by this before they enter the model.
+    pub rtg_scale: f32,
+    /// Whether the problem defines a success test.
+    pub has_success: bool,
+}
+
+impl ProblemSpec {
+    /// Tasks of one split.
+    pub fn tasks_in(&self, split: Split) -> impl Iterator<Item = &Task> {
+        self.tasks.iter().filter(move |t| t.split == split)
+    }
+
+    /// The task with this index, or an error naming the problem.
+    pub fn task(&self, index: usize) -> Result<&Task, ProblemError> {
+        self.tasks
+            .get(index)
+            .ok_or_else(|| ProblemError::TaskIndex {
+                problem: self.id.clone(),
+                count: self.tasks.len(),
+                index,
+            })
+    }
+
+    /// The default reward variant.
+    pub fn default_reward(&self) -> RewardVariant {
+        self.reward_variants[0]
+    }
+
+    /// Checks that the problem offers `variant`.
+    pub fn check_reward(&self, variant: RewardVariant) -> Result<(), ProblemError> {
+        if self.reward_variants.contains(&variant) {
+            return Ok(());
+        }
+        Err(ProblemError::RewardVariant {
+            problem: self.id.clone(),
+            variant: variant.to_string(),
+            available: self
+                .reward_variants
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+    }
+}
+
+/// Options fixed when an environment is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct EnvOptions {
+    /// Reward variant; `None` takes the problem's default.
+    pub reward: Option<RewardVariant>,
+}
+
+impl EnvOptions {
+    /// Selects a reward variant.
+    #[must_use]
+    pub fn reward(mut self, variant: RewardVariant) -> Self {
+        self.reward = Some(variant);
+        self
+    }
+}
+
+/// A benchmark: its spec and a factory of environments for its tasks.
+pub trait Problem: Send + Sync {
+    /// Dimensions, tasks and defaults.
+    fn spec(&self) -> &ProblemSpec;
+    /// Builds the (time-limited) environment of task `task`.
+    fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError>;
+}
+
+/// The ids whose environments exist.
+pub const IMPLEMENTED: [&str; 1] = ["maze2d"];
+
+/// Looks a problem up by id.
+pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
+    match id {
+        "maze2d" => Ok(Box::new(Maze2d::load()?)),
+        known if PROBLEM_IDS.contains(&known) => Err(ProblemError::NotImplemented {
+            id: id.to_string(),
+            implemented: IMPLEMENTED.join(", "),
+        }),
+        _ => Err(ProblemError::Unknown {
+            id: id.to_string(),
+            known: PROBLEM_IDS.join(", "),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn registry_knows_every_id_and_says_what_is_missing() {
+        for id in PROBLEM_IDS {
+            match problem(id) {
+                Ok(p) => assert_eq!(p.spec().id, id),
+                Err(e) => assert!(
+                    matches!(e, ProblemError::NotImplemented { .. }),
+                    "{id}: {e}"
+                ),
+            }
+        }
+        let err = problem("hopper").err().unwrap();
+        assert!(
+            err.to_string().contains("unknown problem 'hopper'"),
+            "{err}"
+        );
+        let err = problem("ml10").err().unwrap();
+        assert!(err.to_string().contains("not implemented yet"), "{err}");
+    }
+}

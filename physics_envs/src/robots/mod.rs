@@ -1,0 +1,3 @@
+//! Robot scenes: rapier worlds built from the descriptions in `assets/`.
+
+pub mod point_maze;

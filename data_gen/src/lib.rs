@@ -1,1 +1,22 @@
-//! placeholder
+//! Experts, the dataset format and the engine of `mpdt gen`.
+//!
+//! A dataset directory holds one D4RL-style `.npz` per task (`observations`, `actions`,
+//! `rewards`, `terminals`, `timeouts`), a small prompt set per task for Trajectory-DT, and a
+//! `manifest.json` with provenance, return statistics and checksums. [`generate`] writes one
+//! atomically; [`Dataset::open`] reads it back and verifies every file it loads.
+
+pub mod dataset;
+pub mod episode;
+pub mod error;
+pub mod experts;
+pub mod generate;
+pub mod manifest;
+pub mod npz;
+pub mod policy;
+pub mod rollout;
+
+pub use dataset::Dataset;
+pub use episode::{Episode, TaskArrays};
+pub use error::DataError;
+pub use generate::{GenConfig, GenReport, Quality, generate};
+pub use manifest::{Manifest, TaskRecord};

@@ -1,0 +1,4 @@
+//! Scripted experts, one file per task family.
+
+pub mod grid_plan;
+pub mod waypoint;

@@ -1,0 +1,85 @@
+//! `manifest.json`: what a dataset directory holds and where it came from.
+
+use physics_envs::{RewardVariant, Split};
+use serde::{Deserialize, Serialize};
+
+/// Manifest format version; bumped when fields change meaning.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// One task's entry in the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskRecord {
+    /// Task index in the problem.
+    pub index: usize,
+    /// Task parameter c.
+    pub param: Vec<f32>,
+    /// Train or test.
+    pub split: Split,
+    /// The task's `.npz`, relative to the dataset directory.
+    pub file: String,
+    /// sha256 of `file`, hex.
+    pub sha256: String,
+    /// Episodes in `file`.
+    pub episodes: usize,
+    /// Transitions in `file`.
+    pub transitions: usize,
+    /// Mean episode return in `file`.
+    pub return_mean: f32,
+    /// Standard deviation of the episode returns in `file`.
+    pub return_std: f32,
+    /// Largest episode return in `file`: the target return-to-go and, for the expert quality,
+    /// R_expert of the normalised score.
+    pub return_max: f32,
+    /// Mean return of 100 uniform-random-action episodes: R_random of the normalised score.
+    pub random_return: f32,
+    /// Fraction of episodes in `file` in which the success test held at some step.
+    pub success_rate: f32,
+    /// The prompt set's `.npz` (separate episodes, for Trajectory-DT).
+    pub prompt_file: String,
+    /// sha256 of `prompt_file`, hex.
+    pub prompt_sha256: String,
+    /// Episodes in `prompt_file`.
+    pub prompt_episodes: usize,
+}
+
+/// The whole manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT_VERSION`] of the writer.
+    pub format_version: u32,
+    /// Problem id.
+    pub problem: String,
+    /// Data quality: `expert`, `medium` or `random`.
+    pub quality: String,
+    /// Reward variant the rewards were computed with.
+    pub reward: RewardVariant,
+    /// The policy that produced the data.
+    pub generator: String,
+    /// The seed that fixes every episode.
+    pub seed: u64,
+    /// Version of the crate that wrote it.
+    pub crate_version: String,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub act_dim: usize,
+    /// Task-parameter length.
+    pub task_dim: usize,
+    /// Episode time limit.
+    pub episode_len: usize,
+    /// Episodes requested per task.
+    pub episodes_per_task: usize,
+    /// Episodes dropped and re-run because the simulator faulted, over all tasks.
+    pub faulted_episodes: usize,
+    /// Per-task records, in task-index order.
+    pub tasks: Vec<TaskRecord>,
+}
+
+impl Manifest {
+    /// The record of task `index`.
+    pub fn task(&self, index: usize) -> Option<&TaskRecord> {
+        self.tasks.iter().find(|t| t.index == index)
+    }
+}

@@ -13,13 +13,19 @@ pub const MANIFEST: &str = "manifest.json";
 
 /// Hex sha256 of bytes.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Writes `bytes` to `path` via a temporary file in the same directory and a rename, so a
 /// reader never sees half a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DataError> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(DataError::io(dir))?;
     std::io::Write::write_all(&mut tmp, bytes).map_err(DataError::io(path))?;
     tmp.as_file().sync_all().map_err(DataError::io(path))?;
@@ -41,18 +47,29 @@ impl Staging {
     /// Refuses an existing `out` that is not a dataset.
     pub fn new(out: &Path) -> Result<Self, DataError> {
         if out.exists() && !out.join(MANIFEST).exists() {
-            let empty = fs::read_dir(out).map_err(DataError::io(out))?.next().is_none();
+            let empty = fs::read_dir(out)
+                .map_err(DataError::io(out))?
+                .next()
+                .is_none();
             if !empty {
-                return Err(DataError::NotADataset { path: out.to_path_buf() });
+                return Err(DataError::NotADataset {
+                    path: out.to_path_buf(),
+                });
             }
         }
-        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let parent = out
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         fs::create_dir_all(parent).map_err(DataError::io(parent))?;
         let dir = tempfile::Builder::new()
             .prefix(".mpdt-staging-")
             .tempdir_in(parent)
             .map_err(DataError::io(parent))?;
-        Ok(Self { dir, out: out.to_path_buf() })
+        Ok(Self {
+            dir,
+            out: out.to_path_buf(),
+        })
     }
 
     /// Writes one file into the staging directory; returns its sha256.
@@ -97,11 +114,15 @@ impl Dataset {
         let dir = dir.as_ref().to_path_buf();
         let path = dir.join(MANIFEST);
         let text = fs::read_to_string(&path).map_err(DataError::io(&path))?;
-        let manifest: Manifest = serde_json::from_str(&text).map_err(|e| DataError::malformed(&path, e.to_string()))?;
+        let manifest: Manifest =
+            serde_json::from_str(&text).map_err(|e| DataError::malformed(&path, e.to_string()))?;
         if manifest.format_version != FORMAT_VERSION {
             return Err(DataError::malformed(
                 &path,
-                format!("format_version = {}, this build reads {FORMAT_VERSION}", manifest.format_version),
+                format!(
+                    "format_version = {}, this build reads {FORMAT_VERSION}",
+                    manifest.format_version
+                ),
             ));
         }
         Ok(Self { dir, manifest })
@@ -129,7 +150,8 @@ impl Dataset {
             });
         }
         let arrays = npz::decode(&bytes, &path)?;
-        let data = TaskArrays::from_arrays(arrays, self.manifest.obs_dim, self.manifest.act_dim, &path)?;
+        let data =
+            TaskArrays::from_arrays(arrays, self.manifest.obs_dim, self.manifest.act_dim, &path)?;
         let found = data.episodes().len();
         if found != episodes {
             return Err(DataError::malformed(
@@ -142,7 +164,10 @@ impl Dataset {
 
     fn record(&self, index: usize) -> Result<&crate::TaskRecord, DataError> {
         self.manifest.task(index).ok_or_else(|| {
-            DataError::malformed(self.dir.join(MANIFEST), format!("no task with index {index}"))
+            DataError::malformed(
+                self.dir.join(MANIFEST),
+                format!("no task with index {index}"),
+            )
         })
     }
 

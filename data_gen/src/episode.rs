@@ -57,7 +57,13 @@ pub struct TaskArrays {
     pub timeouts: Vec<bool>,
 }
 
-const NAMES: [&str; 5] = ["observations", "actions", "rewards", "terminals", "timeouts"];
+const NAMES: [&str; 5] = [
+    "observations",
+    "actions",
+    "rewards",
+    "terminals",
+    "timeouts",
+];
 
 impl TaskArrays {
     /// Concatenates episodes.
@@ -76,8 +82,10 @@ impl TaskArrays {
             out.observations.extend_from_slice(&ep.observations);
             out.actions.extend_from_slice(&ep.actions);
             out.rewards.extend_from_slice(&ep.rewards);
-            out.terminals.extend((0..n).map(|t| ep.terminated && t + 1 == n));
-            out.timeouts.extend((0..n).map(|t| !ep.terminated && t + 1 == n));
+            out.terminals
+                .extend((0..n).map(|t| ep.terminated && t + 1 == n));
+            out.timeouts
+                .extend((0..n).map(|t| !ep.terminated && t + 1 == n));
         }
         out
     }
@@ -136,7 +144,12 @@ impl TaskArrays {
 
     /// Rebuilds from decoded arrays, checking names, dtypes and shapes against the expected
     /// dimensions, and that the data ends on an episode boundary.
-    pub fn from_arrays(arrays: Vec<Array>, obs_dim: usize, act_dim: usize, path: &Path) -> Result<Self, DataError> {
+    pub fn from_arrays(
+        arrays: Vec<Array>,
+        obs_dim: usize,
+        act_dim: usize,
+        path: &Path,
+    ) -> Result<Self, DataError> {
         let mut slots: [Option<Array>; 5] = Default::default();
         for array in arrays {
             if let Some(i) = NAMES.iter().position(|n| *n == array.name) {
@@ -145,28 +158,45 @@ impl TaskArrays {
         }
         let mut taken = Vec::with_capacity(5);
         for (slot, name) in slots.into_iter().zip(NAMES) {
-            taken.push(slot.ok_or_else(|| DataError::malformed(path, format!("missing array '{name}'")))?);
+            taken.push(
+                slot.ok_or_else(|| DataError::malformed(path, format!("missing array '{name}'")))?,
+            );
         }
         let n = taken[2].shape.first().copied().unwrap_or(0);
-        let expect = [vec![n, obs_dim as u64], vec![n, act_dim as u64], vec![n], vec![n], vec![n]];
+        let expect = [
+            vec![n, obs_dim as u64],
+            vec![n, act_dim as u64],
+            vec![n],
+            vec![n],
+            vec![n],
+        ];
         for (array, shape) in taken.iter().zip(&expect) {
             if &array.shape != shape {
                 return Err(DataError::malformed(
                     path,
-                    format!("array '{}' has shape {:?}, expected {:?}", array.name, array.shape, shape),
+                    format!(
+                        "array '{}' has shape {:?}, expected {:?}",
+                        array.name, array.shape, shape
+                    ),
                 ));
             }
         }
         let mut it = taken.into_iter().map(|a| (a.name, a.data));
         let mut next_f32 = || match it.next() {
             Some((_, ArrayData::F32(v))) => Ok(v),
-            Some((name, _)) => Err(DataError::malformed(path, format!("array '{name}' must be float32"))),
+            Some((name, _)) => Err(DataError::malformed(
+                path,
+                format!("array '{name}' must be float32"),
+            )),
             None => unreachable!("five arrays were checked above"),
         };
         let (observations, actions, rewards) = (next_f32()?, next_f32()?, next_f32()?);
         let mut next_bool = || match it.next() {
             Some((_, ArrayData::Bool(v))) => Ok(v),
-            Some((name, _)) => Err(DataError::malformed(path, format!("array '{name}' must be bool"))),
+            Some((name, _)) => Err(DataError::malformed(
+                path,
+                format!("array '{name}' must be bool"),
+            )),
             None => unreachable!("five arrays were checked above"),
         };
         let (terminals, timeouts) = (next_bool()?, next_bool()?);
@@ -179,12 +209,24 @@ impl TaskArrays {
             terminals,
             timeouts,
         };
-        if let Some(t) = out.observations.iter().chain(&out.actions).chain(&out.rewards).position(|x| !x.is_finite()) {
-            return Err(DataError::malformed(path, format!("non-finite value at flat element {t}")));
+        if let Some(t) = out
+            .observations
+            .iter()
+            .chain(&out.actions)
+            .chain(&out.rewards)
+            .position(|x| !x.is_finite())
+        {
+            return Err(DataError::malformed(
+                path,
+                format!("non-finite value at flat element {t}"),
+            ));
         }
-        let ends = out.len() == 0 || out.terminals[out.len() - 1] || out.timeouts[out.len() - 1];
+        let ends = out.is_empty() || out.terminals[out.len() - 1] || out.timeouts[out.len() - 1];
         if !ends {
-            return Err(DataError::malformed(path, "the last transition ends no episode (truncated file?)"));
+            return Err(DataError::malformed(
+                path,
+                "the last transition ends no episode (truncated file?)",
+            ));
         }
         Ok(out)
     }

@@ -144,7 +144,10 @@ pub struct GenReport {
 type PolicyFactory = Box<dyn Fn() -> Box<dyn Policy> + Sync>;
 
 /// The policy that produces `quality` data for `problem`, and its name for the manifest.
-fn policy_for(problem: &dyn Problem, quality: Quality) -> Result<(PolicyFactory, &'static str), DataError> {
+fn policy_for(
+    problem: &dyn Problem,
+    quality: Quality,
+) -> Result<(PolicyFactory, &'static str), DataError> {
     let act_dim = problem.spec().act_dim;
     let id = problem.spec().id.as_str();
     match (id, quality) {
@@ -189,15 +192,32 @@ struct Outcome {
     faults: usize,
 }
 
-fn run_job(problem: &dyn Problem, options: EnvOptions, factory: &PolicyFactory, random: &PolicyFactory, seed: u64, job: &Job) -> Result<Outcome, DataError> {
+fn run_job(
+    problem: &dyn Problem,
+    options: EnvOptions,
+    factory: &PolicyFactory,
+    random: &PolicyFactory,
+    seed: u64,
+    job: &Job,
+) -> Result<Outcome, DataError> {
     let mut env = problem.make_env(job.task, options)?;
     let mut policy = match job.kind {
         Kind::RandomReference => random(),
         Kind::Main | Kind::Prompt => factory(),
     };
     for attempt in 0..MAX_ATTEMPTS {
-        let path = [job.task as u64, job.kind as u64, job.episode as u64, attempt];
-        let rollout = run_episode(env.as_mut(), policy.as_mut(), derive_seed(seed, &path), derive_seed(seed, &[path[0], path[1], path[2], path[3], 1]))?;
+        let path = [
+            job.task as u64,
+            job.kind as u64,
+            job.episode as u64,
+            attempt,
+        ];
+        let rollout = run_episode(
+            env.as_mut(),
+            policy.as_mut(),
+            derive_seed(seed, &path),
+            derive_seed(seed, &[path[0], path[1], path[2], path[3], 1]),
+        )?;
         if !rollout.faulted {
             return Ok(Outcome {
                 episode: rollout.episode,
@@ -215,7 +235,11 @@ fn run_job(problem: &dyn Problem, options: EnvOptions, factory: &PolicyFactory, 
 fn mean_std_max(values: &[f32]) -> (f32, f32, f32) {
     let n = values.len().max(1) as f64;
     let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let var = values.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / n;
+    let var = values
+        .iter()
+        .map(|&v| (f64::from(v) - mean).powi(2))
+        .sum::<f64>()
+        / n;
     let max = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     (mean as f32, var.sqrt() as f32, max)
 }
@@ -238,8 +262,16 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
 
     let mut jobs = Vec::new();
     for task in &spec.tasks {
-        for (kind, count) in [(Kind::Main, cfg.episodes), (Kind::Prompt, cfg.prompt_episodes), (Kind::RandomReference, cfg.random_episodes)] {
-            jobs.extend((0..count).map(|episode| Job { task: task.index, kind, episode }));
+        for (kind, count) in [
+            (Kind::Main, cfg.episodes),
+            (Kind::Prompt, cfg.prompt_episodes),
+            (Kind::RandomReference, cfg.random_episodes),
+        ] {
+            jobs.extend((0..count).map(|episode| Job {
+                task: task.index,
+                kind,
+                episode,
+            }));
         }
     }
     bar.set_length(jobs.len() as u64);
@@ -273,7 +305,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
             Ok((staging.write(&name, &bytes)?, name))
         };
         let (sha256, file) = write(format!("task_{:02}.npz", task.index), main)?;
-        let (prompt_sha256, prompt_file) = write(format!("task_{:02}_prompt.npz", task.index), prompts)?;
+        let (prompt_sha256, prompt_file) =
+            write(format!("task_{:02}_prompt.npz", task.index), prompts)?;
         let returns: Vec<f32> = main.iter().map(|o| o.episode.ret()).collect();
         let (return_mean, return_std, return_max) = mean_std_max(&returns);
         let random_returns: Vec<f32> = randoms.iter().map(|o| o.episode.ret()).collect();
@@ -289,7 +322,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
             return_std,
             return_max,
             random_return: mean_std_max(&random_returns).0,
-            success_rate: main.iter().filter(|o| o.episode.success).count() as f32 / main.len() as f32,
+            success_rate: main.iter().filter(|o| o.episode.success).count() as f32
+                / main.len() as f32,
             prompt_file,
             prompt_sha256,
             prompt_episodes: prompts.len(),

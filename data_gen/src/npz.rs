@@ -74,7 +74,12 @@ pub fn encode(arrays: &[Array], path: &Path) -> Result<Vec<u8>, DataError> {
         .last_modified_time(zip::DateTime::default());
     for array in arrays {
         let expected: u64 = array.shape.iter().product();
-        assert_eq!(expected, array.data.len() as u64, "npz::encode: '{}' shape does not match its data", array.name);
+        assert_eq!(
+            expected,
+            array.data.len() as u64,
+            "npz::encode: '{}' shape does not match its data",
+            array.name
+        );
         let bytes = encode_npy(array).map_err(DataError::io(path))?;
         zip.start_file(npyz::npz::file_name_from_array_name(&array.name), options)
             .map_err(|e| DataError::malformed(path, format!("zip: {e}")))?;
@@ -89,15 +94,19 @@ pub fn encode(arrays: &[Array], path: &Path) -> Result<Vec<u8>, DataError> {
 /// Decodes every array of an `.npz` held in memory. `path` names the file in errors.
 pub fn decode(bytes: &[u8], path: &Path) -> Result<Vec<Array>, DataError> {
     let bad = |m: String| DataError::malformed(path, m);
-    let mut zip = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| bad(format!("not a zip archive: {e}")))?;
+    let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
+        .map_err(|e| bad(format!("not a zip archive: {e}")))?;
     let mut arrays = Vec::with_capacity(zip.len());
     for i in 0..zip.len() {
-        let mut entry = zip.by_index(i).map_err(|e| bad(format!("zip entry {i}: {e}")))?;
+        let mut entry = zip
+            .by_index(i)
+            .map_err(|e| bad(format!("zip entry {i}: {e}")))?;
         let file_name = entry
             .name()
             .map_err(|e| bad(format!("zip entry {i}: {e}")))?
             .to_string();
-        let Some(name) = npyz::npz::array_name_from_file_name(&file_name).map(str::to_string) else {
+        let Some(name) = npyz::npz::array_name_from_file_name(&file_name).map(str::to_string)
+        else {
             continue;
         };
         let mut raw = Vec::with_capacity(entry.size() as usize);
@@ -106,9 +115,19 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Vec<Array>, DataError> {
         let shape = npy.shape().to_vec();
         let dtype = npy.dtype();
         let data = match dtype.descr().as_str() {
-            "'<f4'" => ArrayData::F32(npy.into_vec::<f32>().map_err(|e| bad(format!("array '{name}': {e}")))?),
-            "'|b1'" => ArrayData::Bool(npy.into_vec::<bool>().map_err(|e| bad(format!("array '{name}': {e}")))?),
-            other => return Err(bad(format!("array '{name}' has dtype {other}, expected <f4 or |b1"))),
+            "'<f4'" => ArrayData::F32(
+                npy.into_vec::<f32>()
+                    .map_err(|e| bad(format!("array '{name}': {e}")))?,
+            ),
+            "'|b1'" => ArrayData::Bool(
+                npy.into_vec::<bool>()
+                    .map_err(|e| bad(format!("array '{name}': {e}")))?,
+            ),
+            other => {
+                return Err(bad(format!(
+                    "array '{name}' has dtype {other}, expected <f4 or |b1"
+                )));
+            }
         };
         arrays.push(Array { name, shape, data });
     }

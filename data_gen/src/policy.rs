@@ -44,6 +44,8 @@ impl Policy for UniformRandom {
     }
 
     fn act(&mut self, _obs: &[f32], _state: &Privileged) -> Vec<f32> {
-        (0..self.act_dim).map(|_| self.rng.random_range(self.low..=self.high)).collect()
+        (0..self.act_dim)
+            .map(|_| self.rng.random_range(self.low..=self.high))
+            .collect()
     }
 }

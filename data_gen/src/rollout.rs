@@ -17,7 +17,12 @@ pub struct Rollout {
 }
 
 /// Runs one episode from `env.reset(env_seed)` with `policy.reset(policy_seed)`.
-pub fn run_episode(env: &mut dyn Env, policy: &mut dyn Policy, env_seed: u64, policy_seed: u64) -> Result<Rollout, DataError> {
+pub fn run_episode(
+    env: &mut dyn Env,
+    policy: &mut dyn Policy,
+    env_seed: u64,
+    policy_seed: u64,
+) -> Result<Rollout, DataError> {
     let mut obs = env.reset(env_seed);
     policy.reset(policy_seed);
     let mut episode = Episode {
@@ -37,11 +42,19 @@ pub fn run_episode(env: &mut dyn Env, policy: &mut dyn Policy, env_seed: u64, po
         episode.rewards.push(step.reward);
         episode.success |= step.success;
         if step.fault.is_some() {
-            return Ok(Rollout { episode, solved, faulted: true });
+            return Ok(Rollout {
+                episode,
+                solved,
+                faulted: true,
+            });
         }
         if step.done() {
             episode.terminated = step.terminated;
-            return Ok(Rollout { episode, solved, faulted: false });
+            return Ok(Rollout {
+                episode,
+                solved,
+                faulted: false,
+            });
         }
         obs = step.obs;
     }

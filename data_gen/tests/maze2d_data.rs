@@ -34,7 +34,13 @@ fn expert_reaches_every_goal() {
             let mut expert = WaypointExpert::new(maze.layout().clone());
             let solved = (0..episodes)
                 .filter(|&e| {
-                    let r = run_episode(env.as_mut(), &mut expert, derive_seed(11, &[task as u64, e]), e).unwrap();
+                    let r = run_episode(
+                        env.as_mut(),
+                        &mut expert,
+                        derive_seed(11, &[task as u64, e]),
+                        e,
+                    )
+                    .unwrap();
                     assert!(!r.faulted);
                     assert_eq!(r.episode.len(), 600);
                     r.solved
@@ -44,28 +50,46 @@ fn expert_reaches_every_goal() {
         })
         .collect();
     for (task, rate) in rates {
-        assert!(rate >= 0.95, "task {task}: expert solved only {:.0} % of episodes", 100.0 * rate);
+        assert!(
+            rate >= 0.95,
+            "task {task}: expert solved only {:.0} % of episodes",
+            100.0 * rate
+        );
     }
 }
 
 #[test]
 fn same_seed_gives_byte_identical_datasets() {
     let root = tempfile::tempdir().unwrap();
-    let (a, b, c) = (root.path().join("a"), root.path().join("b"), root.path().join("c"));
+    let (a, b, c) = (
+        root.path().join("a"),
+        root.path().join("b"),
+        root.path().join("c"),
+    );
     generate(&small(5), &a, &ProgressBar::hidden()).unwrap();
     generate(&small(5), &b, &ProgressBar::hidden()).unwrap();
     generate(&small(6), &c, &ProgressBar::hidden()).unwrap();
     let files = |dir: &Path| {
-        let mut names: Vec<_> = fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let mut names: Vec<_> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         names.sort();
         names
     };
     assert_eq!(files(&a), files(&b));
     assert_eq!(files(&a).len(), 26 * 2 + 1);
     for name in files(&a) {
-        assert_eq!(fs::read(a.join(&name)).unwrap(), fs::read(b.join(&name)).unwrap(), "{name:?} differs");
+        assert_eq!(
+            fs::read(a.join(&name)).unwrap(),
+            fs::read(b.join(&name)).unwrap(),
+            "{name:?} differs"
+        );
     }
-    assert_ne!(fs::read(a.join("task_00.npz")).unwrap(), fs::read(c.join("task_00.npz")).unwrap());
+    assert_ne!(
+        fs::read(a.join("task_00.npz")).unwrap(),
+        fs::read(c.join("task_00.npz")).unwrap()
+    );
 }
 
 #[test]
@@ -76,7 +100,10 @@ fn manifest_and_data_agree() {
     let ds = Dataset::open(&dir).unwrap();
     assert_eq!(ds.manifest(), &report.manifest);
     let m = ds.manifest();
-    assert_eq!((m.problem.as_str(), m.quality.as_str(), m.obs_dim, m.act_dim), ("maze2d", "expert", 4, 2));
+    assert_eq!(
+        (m.problem.as_str(), m.quality.as_str(), m.obs_dim, m.act_dim),
+        ("maze2d", "expert", 4, 2)
+    );
     assert_eq!(m.tasks.iter().filter(|t| t.split == Split::Test).count(), 5);
     for t in &m.tasks {
         let data = ds.task(t.index).unwrap();
@@ -85,7 +112,13 @@ fn manifest_and_data_agree() {
         assert!(eps.iter().all(|e| e.len() == 600));
         let max = eps.iter().map(|e| e.ret()).fold(f32::MIN, f32::max);
         assert_eq!(max, t.return_max);
-        assert!(t.return_max > t.random_return, "task {}: expert {} vs random {}", t.index, t.return_max, t.random_return);
+        assert!(
+            t.return_max > t.random_return,
+            "task {}: expert {} vs random {}",
+            t.index,
+            t.return_max,
+            t.random_return
+        );
         assert_eq!(ds.prompts(t.index).unwrap().episodes().len(), 2);
         // Goals are hidden: no observation column equals the goal everywhere.
         assert!(data.actions.iter().all(|a| a.abs() <= 1.0));
@@ -122,10 +155,18 @@ fn failed_or_refused_writes_leave_nothing_behind() {
         // dropped without commit: an interrupted generation
     }
     assert_eq!(fs::read(dir.join(MANIFEST)).unwrap(), before);
-    let leftovers: Vec<_> = fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let leftovers: Vec<_> = fs::read_dir(root.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(leftovers, vec![std::ffi::OsString::from("d")]);
 
-    let err = generate(&GenConfig::new("maze2d", Quality::Medium), &dir, &ProgressBar::hidden()).unwrap_err();
+    let err = generate(
+        &GenConfig::new("maze2d", Quality::Medium),
+        &dir,
+        &ProgressBar::hidden(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("no medium quality"), "{err}");
     assert_eq!(fs::read(dir.join(MANIFEST)).unwrap(), before);
 
@@ -139,14 +180,26 @@ fn failed_or_refused_writes_leave_nothing_behind() {
     fs::write(other.join("notes.txt"), "keep me").unwrap();
     let err = generate(&small(3), &other, &ProgressBar::hidden()).unwrap_err();
     assert!(matches!(err, DataError::NotADataset { .. }), "{err}");
-    assert_eq!(fs::read_to_string(other.join("notes.txt")).unwrap(), "keep me");
+    assert_eq!(
+        fs::read_to_string(other.join("notes.txt")).unwrap(),
+        "keep me"
+    );
 }
 
-/// numpy reads the files, when numpy is installed.
+/// numpy reads the files, when numpy is installed (CI installs it and sets
+/// `MPDT_REQUIRE_NUMPY`, so there the check cannot be skipped).
 #[test]
 fn numpy_reads_the_npz() {
-    let ok = std::process::Command::new("python3").args(["-c", "import numpy"]).status().map(|s| s.success()).unwrap_or(false);
+    let ok = std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
     if !ok {
+        assert!(
+            std::env::var_os("MPDT_REQUIRE_NUMPY").is_none(),
+            "MPDT_REQUIRE_NUMPY is set but python3 cannot import numpy"
+        );
         eprintln!("numpy not available: the npz reader round trip in npz.rs covers the format");
         return;
     }
@@ -156,8 +209,16 @@ fn numpy_reads_the_npz() {
     let ds = Dataset::open(&dir).unwrap();
     let ours = ds.task(25).unwrap();
     let script = "import numpy as np, sys\nd = np.load(sys.argv[1])\nprint(d['observations'].shape, d['observations'].dtype, d['terminals'].dtype, int(d['timeouts'].sum()), repr(float(d['rewards'].sum())), repr(float(d['observations'][7, 1])))";
-    let out = std::process::Command::new("python3").args(["-c", script]).arg(dir.join("task_25.npz")).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = std::process::Command::new("python3")
+        .args(["-c", script])
+        .arg(dir.join("task_25.npz"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let expect = format!(
         "({}, 4) float32 bool 3 {:?} {:?}",
         ours.len(),

@@ -51,6 +51,11 @@ impl VecEnv {
             .collect()
     }
 
+    /// Resets env `i` alone (after its episode ended).
+    pub fn reset_one(&mut self, i: usize, seed: u64) -> Vec<f32> {
+        self.envs[i].reset(seed)
+    }
+
     /// Steps env i with `actions[i·A..(i+1)·A]`, in parallel. Envs whose `active[i]` is false
     /// are not stepped and yield `None`.
     pub fn step(

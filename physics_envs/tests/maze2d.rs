@@ -185,3 +185,39 @@ fn rewards_follow_the_variant() {
     }
     assert!(maze.goal_env(0, RewardVariant::Sparse).is_ok());
 }
+
+/// A VecEnv gives bit-identical trajectories on 1 and 2 threads.
+#[test]
+fn vec_env_is_thread_count_independent() {
+    use physics_envs::VecEnv;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let p = problem("maze2d").unwrap();
+            let envs = (0..8)
+                .map(|i| p.make_env(i, EnvOptions::default()).unwrap())
+                .collect();
+            let mut venv = VecEnv::new(envs);
+            let mut trace: Vec<u32> = venv
+                .reset(&[3, 1, 4, 1, 5, 9, 2, 6])
+                .concat()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect();
+            let mut rng = ChaCha8Rng::seed_from_u64(0);
+            for _ in 0..200 {
+                let actions: Vec<f32> = (0..16).map(|_| rng.random_range(-1.0..1.0)).collect();
+                for r in venv.step(&actions, &[true; 8]) {
+                    let s = r.unwrap().unwrap();
+                    trace.extend(s.obs.iter().map(|x| x.to_bits()));
+                    trace.push(s.reward.to_bits());
+                }
+            }
+            trace
+        })
+    };
+    assert_eq!(run(1), run(2));
+}

@@ -39,7 +39,10 @@ pub fn q_values(layout: &MazeLayout, target: [usize; 2]) -> Vec<[f64; 5]> {
         .collect();
     let mut q = vec![[0.0f64; 5]; n];
     for _ in 0..ITERATIONS {
-        let v: Vec<f64> = q.iter().map(|row| row.iter().copied().fold(f64::MIN, f64::max)).collect();
+        let v: Vec<f64> = q
+            .iter()
+            .map(|row| row.iter().copied().fold(f64::MIN, f64::max))
+            .collect();
         for s in 0..n {
             let reward = f64::from(u8::from(s == idx(target)));
             for a in 0..5 {
@@ -102,11 +105,21 @@ mod tests {
             for &target in &cells {
                 let path = greedy_path(layout, start, target);
                 assert_eq!(path.last(), Some(&target), "{start:?} -> {target:?}");
-                assert_eq!(path.len(), dist[&target].max(1), "{start:?} -> {target:?} is not shortest");
+                assert_eq!(
+                    path.len(),
+                    dist[&target].max(1),
+                    "{start:?} -> {target:?} is not shortest"
+                );
                 let mut prev = start;
                 for &c in &path {
                     assert!(!layout.is_wall(c[0], c[1]));
-                    assert!(prev.iter().zip(c).map(|(a, b)| a.abs_diff(b)).sum::<usize>() <= 1);
+                    assert!(
+                        prev.iter()
+                            .zip(c)
+                            .map(|(a, b)| a.abs_diff(b))
+                            .sum::<usize>()
+                            <= 1
+                    );
                     prev = c;
                 }
             }

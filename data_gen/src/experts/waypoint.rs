@@ -84,7 +84,12 @@ impl WaypointController {
     }
 
     /// The action at `location` with velocity `velocity` towards the cell of `target`.
-    pub fn control(&mut self, location: [f32; 2], velocity: [f32; 2], target: [f32; 2]) -> [f32; 2] {
+    pub fn control(
+        &mut self,
+        location: [f32; 2],
+        velocity: [f32; 2],
+        target: [f32; 2],
+    ) -> [f32; 2] {
         let cell = gridify(target);
         if self.target != Some(cell) {
             self.plan(location, cell);
@@ -93,8 +98,13 @@ impl WaypointController {
         let dist = norm(location, goal);
         let displacement = norm(self.prev_loc, location);
         let not_solved = dist >= SOLVE_THRESH || displacement >= VEL_THRESH;
-        let aim = if not_solved { self.waypoints[self.index] } else { goal };
-        let action = [0, 1].map(|i| (P_GAIN * (aim[i] - location[i]) + D_GAIN * velocity[i]).clamp(-1.0, 1.0));
+        let aim = if not_solved {
+            self.waypoints[self.index]
+        } else {
+            goal
+        };
+        let action = [0, 1]
+            .map(|i| (P_GAIN * (aim[i] - location[i]) + D_GAIN * velocity[i]).clamp(-1.0, 1.0));
         if not_solved
             && norm(location, aim) < SOLVE_THRESH
             && displacement < VEL_THRESH

@@ -1,0 +1,36 @@
+//! The paper's normalised score.
+
+use serde::{Deserialize, Serialize};
+
+/// The two reference returns of a task: R_random (mean of 100 uniform-random episodes) and
+/// R_expert (the best return of the task's expert dataset).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScoreRefs {
+    /// R_random.
+    pub random: f32,
+    /// R_expert.
+    pub expert: f32,
+}
+
+/// `100·(R − R_random)/(R_expert − R_random)` (the minimalist-prompt authors'
+/// `compute_episode_length_normalized_score`; D4RL `get_normalized_score` × 100).
+/// Returns `None` when the references coincide and the score is undefined.
+pub fn normalized_score(ret: f32, refs: ScoreRefs) -> Option<f32> {
+    let span = refs.expert - refs.random;
+    (span.abs() > f32::EPSILON).then(|| 100.0 * (ret - refs.random) / span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expert_is_100_random_is_0() {
+        let refs = ScoreRefs { random: 13.13, expert: 277.39 };
+        assert!((normalized_score(277.39, refs).unwrap() - 100.0).abs() < 1e-4);
+        assert!(normalized_score(13.13, refs).unwrap().abs() < 1e-4);
+        assert!((normalized_score(145.26, refs).unwrap() - 50.0).abs() < 1e-3);
+        assert!(normalized_score(0.0, refs).unwrap() < 0.0);
+        assert_eq!(normalized_score(1.0, ScoreRefs { random: 2.0, expert: 2.0 }), None);
+    }
+}

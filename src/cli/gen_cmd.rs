@@ -1,0 +1,94 @@
+//! `mpdt gen`: generate a problem's dataset.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use data_gen::{GenConfig, Quality, generate};
+use physics_envs::RewardVariant;
+
+use super::progress::bar;
+
+/// Options of `mpdt gen`.
+#[derive(Debug, Args)]
+pub struct GenArgs {
+    /// Problem id (see `mpdt info`).
+    #[arg(long = "env")]
+    env: String,
+    /// Data quality: expert, medium or random.
+    #[arg(long, default_value = "expert")]
+    quality: String,
+    /// Episodes per task (paper: 100 for maze2d).
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    /// Episodes per task in the separate Trajectory-DT prompt set.
+    #[arg(long, default_value_t = 5)]
+    prompt_episodes: usize,
+    /// Uniform-random episodes per task behind R_random of the normalised score.
+    #[arg(long, default_value_t = 100)]
+    random_episodes: usize,
+    /// Seed fixing every episode.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Reward variant: sparse or dense (maze2d); default: the problem's own.
+    #[arg(long)]
+    reward: Option<String>,
+    /// Output dataset directory (replaced atomically if it holds a dataset).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Parses a reward variant name.
+pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
+    match s {
+        "sparse" => Ok(RewardVariant::Sparse),
+        "dense" => Ok(RewardVariant::Dense),
+        other => anyhow::bail!("unknown reward variant '{other}' (known: sparse, dense)"),
+    }
+}
+
+/// Runs the generation and prints a per-task summary.
+pub fn run(args: &GenArgs) -> anyhow::Result<()> {
+    let quality: Quality = args.quality.parse()?;
+    let mut cfg = GenConfig::new(&args.env, quality)
+        .episodes(args.episodes)
+        .prompt_episodes(args.prompt_episodes)
+        .random_episodes(args.random_episodes)
+        .seed(args.seed);
+    if let Some(r) = &args.reward {
+        cfg = cfg.reward(parse_reward(r)?);
+    }
+    let progress = bar(0, "episodes");
+    let report = generate(&cfg, &args.out, &progress)
+        .with_context(|| format!("mpdt gen --env {}", args.env))?;
+    progress.finish_and_clear();
+    let m = &report.manifest;
+    println!("task  split  param           return_mean  return_max  random_return  success");
+    for t in &m.tasks {
+        println!(
+            "{:>4}  {:<5}  {:<14}  {:>11.2}  {:>10.2}  {:>13.2}  {:>7.2}",
+            t.index,
+            t.split.to_string(),
+            format!("{:?}", t.param),
+            t.return_mean,
+            t.return_max,
+            t.random_return,
+            t.success_rate
+        );
+    }
+    let solved = report
+        .solved_rate
+        .map(|r| format!(", expert solved {:.1} % of episodes", 100.0 * r))
+        .unwrap_or_default();
+    println!(
+        "wrote {} ({} tasks x {} episodes, {} {} reward{solved}) in {:.1} s, {:.0} env steps/s",
+        report.dir.display(),
+        m.tasks.len(),
+        m.episodes_per_task,
+        m.quality,
+        m.reward,
+        report.seconds,
+        report.env_steps as f64 / report.seconds
+    );
+    Ok(())
+}

@@ -1,0 +1,66 @@
+//! `mpdt info`: what problems exist and what they look like.
+
+use clap::Args;
+use physics_envs::{PROBLEM_IDS, ProblemError, Split, problem};
+use serde_json::json;
+
+/// Options of `mpdt info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// Print one JSON object per problem instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn indices(spec: &physics_envs::ProblemSpec, split: Split) -> Vec<usize> {
+    spec.tasks_in(split).map(|t| t.index).collect()
+}
+
+/// Prints the registry.
+pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
+    if !args.json {
+        println!(
+            "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:>6} {:>5}  test tasks",
+            "id", "name", "obs", "act", "dimc", "ep_len", "train", "test"
+        );
+    }
+    for id in PROBLEM_IDS {
+        match problem(id) {
+            Ok(p) => {
+                let s = p.spec();
+                let (train, test) = (indices(s, Split::Train), indices(s, Split::Test));
+                if args.json {
+                    let line = json!({
+                        "id": s.id, "name": s.name, "implemented": true, "obs_dim": s.obs_dim,
+                        "act_dim": s.act_dim, "task_dim": s.task_dim, "episode_len": s.episode_len,
+                        "train_tasks": train, "test_tasks": test,
+                        "reward_variants": s.reward_variants, "rtg_scale": s.rtg_scale,
+                    });
+                    println!("{line}");
+                } else {
+                    println!(
+                        "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:>6} {:>5}  {:?}",
+                        s.id,
+                        s.name,
+                        s.obs_dim,
+                        s.act_dim,
+                        s.task_dim,
+                        s.episode_len,
+                        train.len(),
+                        test.len(),
+                        test
+                    );
+                }
+            }
+            Err(ProblemError::NotImplemented { .. }) => {
+                if args.json {
+                    println!("{}", json!({"id": id, "implemented": false}));
+                } else {
+                    println!("{id:<15} (not implemented yet)");
+                }
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(())
+}

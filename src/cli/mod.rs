@@ -1,0 +1,36 @@
+//! Subcommands; each is a clap-derive struct that is also the command's configuration.
+
+mod bench;
+mod gen_cmd;
+mod info;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+/// Minimalist-prompt Decision Transformers, zero-shot, in pure Rust.
+#[derive(Debug, Parser)]
+#[command(name = "mpdt", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List the problems with their dimensions, episode lengths, tasks and splits.
+    Info(info::InfoArgs),
+    /// Generate a dataset: run an expert (or random actions) on every task of a problem.
+    Gen(gen_cmd::GenArgs),
+    /// Measure throughput; prints JSON with --json.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Info(args) => info::run(&args),
+        Command::Gen(args) => gen_cmd::run(&args),
+        Command::Bench(cmd) => bench::run(&cmd),
+    }
+}

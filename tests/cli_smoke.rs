@@ -1,0 +1,144 @@
+//! Every subcommand of `mpdt` end to end on a tiny budget, and its errors.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn mpdt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .args(args)
+        .output()
+        .expect("mpdt runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn fails_with_one_line(args: &[&str], needle: &str) {
+    let out = mpdt(args);
+    assert!(!out.status.success(), "{args:?} should fail");
+    let err = stderr(&out);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: expected one line, got:\n{err}"
+    );
+    assert!(err.contains(needle), "{args:?}: '{needle}' not in: {err}");
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for args in [
+        &["--help"][..],
+        &["info", "--help"],
+        &["gen", "--help"],
+        &["bench", "--help"],
+        &["bench", "env", "--help"],
+    ] {
+        let out = mpdt(args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn info_lists_every_problem() {
+    let out = mpdt(&["info", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 7);
+    let maze = lines.iter().find(|l| l["id"] == "maze2d").unwrap();
+    assert_eq!(maze["obs_dim"], 4);
+    assert_eq!(maze["episode_len"], 600);
+    assert_eq!(maze["test_tasks"], serde_json::json!([1, 6, 10, 12, 25]));
+    assert_eq!(maze["train_tasks"].as_array().unwrap().len(), 21);
+    let table = mpdt(&["info"]);
+    assert!(String::from_utf8_lossy(&table.stdout).contains("not implemented yet"));
+}
+
+#[test]
+fn gen_writes_a_dataset_and_bad_input_is_one_line() {
+    let root = tempfile::tempdir().unwrap();
+    let out_dir = root.path().join("maze");
+    let out = out_dir.to_str().unwrap();
+    let ok = mpdt(&[
+        "gen",
+        "--env",
+        "maze2d",
+        "--episodes",
+        "2",
+        "--prompt-episodes",
+        "1",
+        "--random-episodes",
+        "2",
+        "--reward",
+        "dense",
+        "--out",
+        out,
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["reward"], "dense");
+    assert_eq!(manifest["tasks"].as_array().unwrap().len(), 26);
+    assert!(Path::new(out).join("task_25_prompt.npz").exists());
+
+    fails_with_one_line(
+        &["gen", "--env", "hopper", "--out", out],
+        "unknown problem 'hopper'",
+    );
+    fails_with_one_line(
+        &["gen", "--env", "ml10", "--out", out],
+        "not implemented yet",
+    );
+    fails_with_one_line(
+        &["gen", "--env", "maze2d", "--quality", "great", "--out", out],
+        "unknown quality 'great'",
+    );
+    fails_with_one_line(
+        &["gen", "--env", "maze2d", "--reward", "shaped", "--out", out],
+        "unknown reward variant 'shaped'",
+    );
+    let file = root.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let under_file = file.join("ds");
+    fails_with_one_line(
+        &[
+            "gen",
+            "--env",
+            "maze2d",
+            "--episodes",
+            "1",
+            "--out",
+            under_file.to_str().unwrap(),
+        ],
+        "file",
+    );
+}
+
+#[test]
+fn bench_env_prints_json() {
+    for threads in ["1", "2"] {
+        let out = mpdt(&[
+            "bench",
+            "env",
+            "--env",
+            "maze2d",
+            "--steps",
+            "2000",
+            "--threads",
+            threads,
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["env"], "maze2d");
+        assert!(v["steps_per_sec"].as_f64().unwrap() > 0.0);
+    }
+}

@@ -1,1 +1,4 @@
 //! placeholder
+mod layers;
+mod matmul;
+mod scalar;

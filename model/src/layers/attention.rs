@@ -1,0 +1,256 @@
+//! Multi-head causal self-attention with a key padding mask (HF GPT-2 `_attn`, kzl DT masks).
+//!
+//! Input is the fused projection `qkv [B·T × 3C]` (columns `q | k | v`, head `h` at columns
+//! `h·d..(h+1)·d` of each part); output `y [B·T × C]`. Scores are `QKᵀ/√d`; positions after the
+//! query are *replaced* by −1e4 (`torch.where(causal, w, masked_bias)`), then padded keys get
+//! −1e4 *added* (`(1 − mask)·(−10000)`). The finite constants keep a fully masked query row finite
+//! (uniform-ish softmax instead of NaN), exactly as in the reference. Heads are strided column
+//! views, sequences run in parallel with rayon and faer is called with `Par::Seq` inside.
+
+use crate::layers::dropout::{Dropout, DropoutKey};
+use crate::scalar::Scalar;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+/// HF GPT-2 `masked_bias` and kzl's padding offset.
+pub const MASK_VALUE: f64 = -1e4;
+
+/// Dropout on the attention probabilities during training; `None` in evaluation.
+pub type AttnDropout = Option<(Dropout, DropoutKey)>;
+
+/// Shape of an attention layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CausalSelfAttention {
+    /// Model width `C`.
+    pub dim: usize,
+    /// Number of heads; `dim` must be divisible by it.
+    pub heads: usize,
+    /// Tokens per sequence `T`.
+    pub seq: usize,
+}
+
+fn head_ref<T: Scalar>(s: &[T], rows: usize, cols: usize, stride: usize) -> MatRef<'_, T> {
+    MatRef::from_row_major_slice_with_stride(s, rows, cols, stride)
+}
+
+/// Mutable strided row-major view. Built as a transposed column-major view because faer 0.24.4's
+/// `MatMut::from_row_major_slice_with_stride_mut` swaps the strides (it returns a column-major
+/// view and writes out of the intended layout).
+fn head_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize, stride: usize) -> MatMut<'_, T> {
+    MatMut::from_column_major_slice_with_stride_mut(s, cols, rows, stride).transpose_mut()
+}
+
+impl CausalSelfAttention {
+    /// Attention over `seq` tokens of width `dim` split into `heads` heads.
+    pub fn new(dim: usize, heads: usize, seq: usize) -> Self {
+        assert!(heads > 0 && dim % heads == 0, "width {dim} not divisible by {heads} heads");
+        Self { dim, heads, seq }
+    }
+
+    /// Length of one sequence's attention-probability block (`heads × T × T`).
+    pub fn att_len(&self) -> usize {
+        self.heads * self.block()
+    }
+
+    /// One head's `T×T` block, rounded up to a multiple of 4 so dropout offsets stay aligned.
+    fn block(&self) -> usize {
+        (self.seq * self.seq).div_ceil(4) * 4
+    }
+
+    /// Forward. `key_mask [B·T]` is 1 for real tokens and 0 for padding; `att [B·att_len]`
+    /// receives the softmax probabilities, `att_drop` (same length, training only) the
+    /// probabilities after dropout (same length as `att`, untouched in evaluation); `y [B·T × C]`
+    /// is overwritten.
+    pub fn forward<T: Scalar>(&self, y: &mut [T], att: &mut [T], att_drop: &mut [T], qkv: &[T], key_mask: &[T], drop: AttnDropout) {
+        let (t, c, nh) = (self.seq, self.dim, self.heads);
+        let d = c / nh;
+        let blk = self.block();
+        assert!(
+            qkv.len() == y.len() * 3 && key_mask.len() * c == y.len() && att.len() == key_mask.len() / t * self.att_len() && att_drop.len() == att.len(),
+            "attention shapes"
+        );
+        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        y.par_chunks_mut(t * c)
+            .zip(att.par_chunks_mut(self.att_len()))
+            .zip(att_drop.par_chunks_mut(self.att_len()))
+            .zip(qkv.par_chunks(t * 3 * c).zip(key_mask.par_chunks(t)))
+            .enumerate()
+            .for_each(|(b, (((y, att), att_drop), (qkv, mask)))| {
+                for h in 0..nh {
+                    let p = &mut att[h * blk..h * blk + t * t];
+                    let q = head_ref(&qkv[h * d..], t, d, 3 * c);
+                    let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
+                    let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
+                    matmul(head_mut(p, t, t, t), Accum::Replace, q, k.transpose(), scale, Par::Seq);
+                    masked_softmax(p, mask, t);
+                    let probs: &[T] = match drop {
+                        Some((dropout, key)) => {
+                            let pd = &mut att_drop[h * blk..h * blk + t * t];
+                            pd.copy_from_slice(p);
+                            dropout.forward(pd, key, ((b * nh + h) * blk) as u64);
+                            pd
+                        }
+                        None => p,
+                    };
+                    matmul(head_mut(&mut y[h * d..], t, d, c), Accum::Replace, head_ref(probs, t, t, t), v, T::ONE, Par::Seq);
+                }
+            });
+    }
+
+    /// Backward; `dqkv [B·T × 3C]` is overwritten, `datt [B·att_len]` is scratch. `drop` must be
+    /// the value given to the forward pass.
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward<T: Scalar>(&self, dqkv: &mut [T], datt: &mut [T], dy: &[T], qkv: &[T], att: &[T], att_drop: &[T], drop: AttnDropout) {
+        let (t, c, nh) = (self.seq, self.dim, self.heads);
+        let d = c / nh;
+        let blk = self.block();
+        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        dqkv.par_chunks_mut(t * 3 * c)
+            .zip(datt.par_chunks_mut(self.att_len()))
+            .zip(dy.par_chunks(t * c).zip(qkv.par_chunks(t * 3 * c)))
+            .zip(att.par_chunks(self.att_len()).zip(att_drop.par_chunks(self.att_len())))
+            .enumerate()
+            .for_each(|(b, (((dqkv, datt), (dy, qkv)), (att, att_drop)))| {
+                for h in 0..nh {
+                    let p = &att[h * blk..h * blk + t * t];
+                    let probs = if drop.is_some() { &att_drop[h * blk..h * blk + t * t] } else { p };
+                    let dp = &mut datt[h * blk..h * blk + t * t];
+                    let q = head_ref(&qkv[h * d..], t, d, 3 * c);
+                    let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
+                    let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
+                    let dyh = head_ref(&dy[h * d..], t, d, c);
+                    // forward: y = probs · v
+                    matmul(head_mut(dp, t, t, t), Accum::Replace, dyh, v.transpose(), T::ONE, Par::Seq);
+                    let pt = head_ref(probs, t, t, t).transpose();
+                    matmul(head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c), Accum::Replace, pt, dyh, T::ONE, Par::Seq);
+                    if let Some((dropout, key)) = drop {
+                        dropout.backward(dp, key, ((b * nh + h) * blk) as u64);
+                    }
+                    softmax_backward(dp, p, t, scale);
+                    // forward: s = scale · q kᵀ (scale already folded into dp)
+                    let ds = head_ref(&*dp, t, t, t);
+                    matmul(head_mut(&mut dqkv[h * d..], t, d, 3 * c), Accum::Replace, ds, k, T::ONE, Par::Seq);
+                    matmul(head_mut(&mut dqkv[c + h * d..], t, d, 3 * c), Accum::Replace, ds.transpose(), q, T::ONE, Par::Seq);
+                }
+            });
+    }
+}
+
+/// Row-wise `softmax(where(j ≤ i, s, −1e4) + (1 − mask_j)·(−1e4))` in place on a `T×T` block.
+fn masked_softmax<T: Scalar>(p: &mut [T], mask: &[T], t: usize) {
+    let big = T::from_f64(MASK_VALUE);
+    for (i, row) in p.chunks_exact_mut(t).enumerate() {
+        let mut mx = T::from_f64(f64::MIN);
+        for (j, s) in row.iter_mut().enumerate() {
+            let causal = if j <= i { *s } else { big };
+            *s = causal + (T::ONE - mask[j]) * big;
+            mx = mx.max(*s);
+        }
+        let mut sum = T::ZERO;
+        for s in row.iter_mut() {
+            *s = (*s - mx).exp();
+            sum += *s;
+        }
+        let inv = T::ONE / sum;
+        for s in row.iter_mut() {
+            *s *= inv;
+        }
+    }
+}
+
+/// In place `dp ← scale · [j ≤ i] · p ⊙ (dp − Σ_k p_k dp_k)`: softmax backward, with the
+/// positions replaced by the causal `where` receiving no gradient.
+fn softmax_backward<T: Scalar>(dp: &mut [T], p: &[T], t: usize, scale: T) {
+    for (i, (drow, prow)) in dp.chunks_exact_mut(t).zip(p.chunks_exact(t)).enumerate() {
+        let dot: T = drow.iter().zip(prow).map(|(&a, &b)| a * b).sum();
+        for (j, (d, &pv)) in drow.iter_mut().zip(prow).enumerate() {
+            *d = if j <= i { scale * pv * (*d - dot) } else { T::ZERO };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::grad_check::{check_grads, rand_vec};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// Naive reference: explicit loops over (b, h, i, j) with the same mask semantics.
+    fn naive_attention(qkv: &[f64], mask: &[f64], b: usize, t: usize, c: usize, nh: usize) -> Vec<f64> {
+        let d = c / nh;
+        let mut y = vec![0.0; b * t * c];
+        for bi in 0..b {
+            for h in 0..nh {
+                for i in 0..t {
+                    let at = |tok: usize, part: usize, e: usize| qkv[(bi * t + tok) * 3 * c + part * c + h * d + e];
+                    let scores: Vec<f64> = (0..t)
+                        .map(|j| {
+                            let s = (0..d).map(|e| at(i, 0, e) * at(j, 1, e)).sum::<f64>() / (d as f64).sqrt();
+                            (if j <= i { s } else { -1e4 }) + (1.0 - mask[bi * t + j]) * -1e4
+                        })
+                        .collect();
+                    let mx = scores.iter().cloned().fold(f64::MIN, f64::max);
+                    let z: f64 = scores.iter().map(|s| (s - mx).exp()).sum();
+                    for e in 0..d {
+                        y[(bi * t + i) * c + h * d + e] = (0..t).map(|j| (scores[j] - mx).exp() / z * at(j, 2, e)).sum();
+                    }
+                }
+            }
+        }
+        y
+    }
+
+    fn run(att: &CausalSelfAttention, qkv: &[f64], mask: &[f64], drop: AttnDropout) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let b = mask.len() / att.seq;
+        let mut y = vec![0.0; b * att.seq * att.dim];
+        let mut p = vec![0.0; b * att.att_len()];
+        let mut pd = vec![0.0; p.len()];
+        att.forward(&mut y, &mut p, &mut pd, qkv, mask, drop);
+        (y, p, pd)
+    }
+
+    /// Left-padded mask: sequence 0 has its first 3 tokens padded (so queries 0..3 are fully
+    /// masked rows), sequence 1 none.
+    fn left_padded_mask(b: usize, t: usize) -> Vec<f64> {
+        (0..b * t).map(|i| if i / t == 0 && i % t < 3 { 0.0 } else { 1.0 }).collect()
+    }
+
+    #[test]
+    fn forward_matches_naive_reference_on_tile_boundaries() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (t, c, nh) in [(15, 16, 1), (16, 32, 2), (17, 48, 3), (33, 64, 4)] {
+            let att = CausalSelfAttention::new(c, nh, t);
+            let qkv = rand_vec(&mut rng, 2 * t * 3 * c);
+            let mask = left_padded_mask(2, t);
+            let (y, _, _) = run(&att, &qkv, &mask, None);
+            let want = naive_attention(&qkv, &mask, 2, t, c, nh);
+            for (g, w) in y.iter().zip(&want) {
+                assert!((g - w).abs() < 1e-12, "t={t} c={c} nh={nh}: {g} vs {w}");
+            }
+        }
+    }
+
+    #[test]
+    fn fully_masked_rows_stay_finite_and_gradients_match() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        for drop in [None, Some((Dropout::new(0.3), DropoutKey::new(1, 2, 3)))] {
+            let (t, c, nh) = (7, 8, 2);
+            let att = CausalSelfAttention::new(c, nh, t);
+            let qkv = rand_vec(&mut rng, 2 * t * 3 * c);
+            let mask = left_padded_mask(2, t);
+            let dy = rand_vec(&mut rng, 2 * t * c);
+            let (y, p, pd) = run(&att, &qkv, &mask, drop);
+            assert!(y.iter().all(|v| v.is_finite()));
+            let mut dqkv = vec![0.0; qkv.len()];
+            let mut datt = vec![0.0; p.len()];
+            att.backward(&mut dqkv, &mut datt, &dy, &qkv, &p, &pd, drop);
+            assert!(dqkv.iter().all(|v| v.is_finite()));
+            check_grads("attention.qkv", &qkv, &dqkv, |v| {
+                let (y, _, _) = run(&att, v, &mask, drop);
+                y.iter().zip(&dy).map(|(a, b)| a * b).sum()
+            });
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! Row-major GEMM helpers over faer, parallelised by hand.
+//!
+//! All activations are token-major `[rows × features]` slices and weights are stored `[out × in]`
+//! (PyTorch/llm.c layout). faer is always called with `Par::Seq` into preallocated outputs; the
+//! parallelism comes from rayon over row chunks (forward and input gradient) or over blocks of
+//! output rows (weight gradient), as measured best in `faer_notes.md`. Every split depends only on
+//! the shape, never on the thread count, so results are bit-identical for any rayon pool size.
+
+use crate::scalar::Scalar;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+/// Rows per chunk for row-parallel products: two chunks at least (so two cores are busy at batch
+/// 16), about 2048 rows each at large batches. A function of `rows` only (determinism).
+pub fn chunk_rows(rows: usize) -> usize {
+    let chunks = if rows < 64 { 1 } else { (rows / 2048).max(2) };
+    rows.div_ceil(chunks).max(1)
+}
+
+/// Row-major view `[rows × cols]` of a slice.
+pub fn view<T: Scalar>(s: &[T], rows: usize, cols: usize) -> MatRef<'_, T> {
+    MatRef::from_row_major_slice(s, rows, cols)
+}
+
+/// Mutable row-major view `[rows × cols]` of a slice.
+pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, T> {
+    MatMut::from_row_major_slice_mut(s, rows, cols)
+}
+
+/// `out[m×n] (=|+=) a[m×k] · bᵀ` with `b` stored `[n×k]`: the Linear forward `x·Wᵀ`.
+pub fn gemm_abt<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], m: usize, k: usize, n: usize) {
+    assert!(out.len() == m * n && a.len() == m * k && b.len() == n * k, "gemm_abt shapes");
+    let rows = chunk_rows(m);
+    let bt = view(b, n, k).transpose();
+    out.par_chunks_mut(rows * n).zip(a.par_chunks(rows * k)).for_each(|(o, a)| {
+        let r = a.len() / k.max(1);
+        matmul(view_mut(o, r, n), acc, view(a, r, k), bt, T::ONE, Par::Seq);
+    });
+}
+
+/// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
+pub fn gemm_ab<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], m: usize, k: usize, n: usize) {
+    assert!(out.len() == m * n && a.len() == m * k && b.len() == k * n, "gemm_ab shapes");
+    let rows = chunk_rows(m);
+    let b = view(b, k, n);
+    out.par_chunks_mut(rows * n).zip(a.par_chunks(rows * k)).for_each(|(o, a)| {
+        let r = a.len() / k.max(1);
+        matmul(view_mut(o, r, n), acc, view(a, r, k), b, T::ONE, Par::Seq);
+    });
+}
+
+/// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
+/// over all `m` rows in one product per block of output rows (no partial buffers).
+pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usize, k: usize) {
+    assert!(out.len() == n * k && a.len() == m * n && b.len() == m * k, "gemm_atb shapes");
+    let blocks = if n >= 32 { 2 } else { 1 };
+    let per = n.div_ceil(blocks);
+    let a = view(a, m, n);
+    let b = view(b, m, k);
+    out.par_chunks_mut(per * k).enumerate().for_each(|(i, o)| {
+        let r = o.len() / k.max(1);
+        let lhs = a.subcols(i * per, r).transpose();
+        matmul(view_mut(o, r, k), Accum::Add, lhs, b, T::ONE, Par::Seq);
+    });
+}
+
+/// Column sums `out[n] += Σ_rows a[rows×n]` (bias gradients), in a fixed row order.
+pub fn col_sum_acc<T: Scalar>(out: &mut [T], a: &[T], n: usize) {
+    let blocks = if n >= 64 { 2 } else { 1 };
+    let per = n.div_ceil(blocks);
+    out.par_chunks_mut(per).enumerate().for_each(|(i, o)| {
+        let (c0, len) = (i * per, o.len());
+        for row in a.chunks_exact(n) {
+            for (d, &v) in o.iter_mut().zip(&row[c0..c0 + len]) {
+                *d += v;
+            }
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Naive triple loop: `c[m×n] = Σ_p a(i,p) b(p,j)` with accessor closures.
+    fn naive(m: usize, n: usize, kk: usize, a: impl Fn(usize, usize) -> f64, b: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+        let mut c = vec![0.0; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                c[i * n + j] = (0..kk).map(|p| a(i, p) * b(p, j)).sum();
+            }
+        }
+        c
+    }
+
+    fn rand_vec(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+        (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
+    }
+
+    fn assert_close(got: &[f64], want: &[f64]) {
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-12 * (1.0 + w.abs()), "got {g} want {w}");
+        }
+    }
+
+    /// Shapes straddle faer's tile sizes (15/16/17, 127/128/129) and the row-chunk boundary.
+    const SHAPES: [(usize, usize, usize); 6] =
+        [(15, 16, 17), (16, 17, 15), (127, 128, 129), (129, 3, 64), (4097, 17, 33), (1, 129, 1)];
+
+    #[test]
+    fn gemm_abt_matches_naive_replace_and_add() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for (m, k, n) in SHAPES {
+            let a = rand_vec(&mut rng, m * k);
+            let b = rand_vec(&mut rng, n * k);
+            let c0 = rand_vec(&mut rng, m * n);
+            let want = naive(m, n, k, |i, p| a[i * k + p], |p, j| b[j * k + p]);
+            let mut out = c0.clone();
+            gemm_abt(&mut out, Accum::Replace, &a, &b, m, k, n);
+            assert_close(&out, &want);
+            let mut out = c0.clone();
+            gemm_abt(&mut out, Accum::Add, &a, &b, m, k, n);
+            let want_add: Vec<f64> = want.iter().zip(&c0).map(|(w, c)| w + c).collect();
+            assert_close(&out, &want_add);
+        }
+    }
+
+    #[test]
+    fn gemm_ab_and_atb_match_naive() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for (m, k, n) in SHAPES {
+            let a = rand_vec(&mut rng, m * k);
+            let b = rand_vec(&mut rng, k * n);
+            let mut out = vec![0.0; m * n];
+            gemm_ab(&mut out, Accum::Replace, &a, &b, m, k, n);
+            assert_close(&out, &naive(m, n, k, |i, p| a[i * k + p], |p, j| b[p * n + j]));
+            // aᵀ·b with a [m×k], b [m×n] → [k×n]
+            let b2 = rand_vec(&mut rng, m * n);
+            let init = rand_vec(&mut rng, k * n);
+            let mut out = init.clone();
+            gemm_atb_acc(&mut out, &a, &b2, m, k, n);
+            let want = naive(k, n, m, |i, p| a[p * k + i], |p, j| b2[p * n + j]);
+            let want: Vec<f64> = want.iter().zip(&init).map(|(w, c)| w + c).collect();
+            assert_close(&out, &want);
+        }
+    }
+
+    #[test]
+    fn col_sum_matches_naive() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for (rows, n) in [(7, 129), (1, 1), (100, 64)] {
+            let a = rand_vec(&mut rng, rows * n);
+            let mut out = vec![1.0; n];
+            col_sum_acc(&mut out, &a, n);
+            for j in 0..n {
+                let want = 1.0 + (0..rows).map(|r| a[r * n + j]).sum::<f64>();
+                assert!((out[j] - want).abs() < 1e-12);
+            }
+        }
+    }
+}

@@ -14,3 +14,6 @@ mod workspace;
 #[cfg(test)]
 mod model_tests;
 mod synthetic;
+mod adamw;
+mod data;
+mod sampler;

@@ -1,19 +1,40 @@
 //! placeholder
+mod adamw;
 mod batch;
+mod bench;
+mod checkpoint;
 mod config;
+mod data;
 mod decision_transformer;
 mod error;
 mod layers;
 mod loss;
 mod matmul;
-mod params;
-mod prompt;
-mod scalar;
-mod tokens;
-mod workspace;
 #[cfg(test)]
 mod model_tests;
-mod synthetic;
-mod adamw;
-mod data;
+mod params;
+mod policy;
+mod prompt;
 mod sampler;
+mod scalar;
+mod synthetic;
+mod tokens;
+mod trainer;
+mod workspace;
+
+pub use adamw::{AdamW, AdamWConfig, clip_grad_norm};
+pub use batch::{Batch, PromptBatch};
+pub use bench::{BenchRecord, bench_infer, bench_suite, bench_train, forward_flops};
+pub use checkpoint::Checkpoint;
+pub use config::{ModelConfig, PromptKind};
+pub use data::{StateStats, TaskData, Trajectory};
+pub use decision_transformer::{DecisionTransformer, Mode};
+pub use error::{ModelError, Result};
+pub use layers::{AttnDropout, CausalSelfAttention, Dropout, DropoutKey, Embedding, LN_EPS, LayerNorm, Linear, MASK_VALUE, relu_backward, relu_forward};
+pub use params::{Init, ParamIndex, TensorSpec};
+pub use policy::{Context, Policy};
+pub use sampler::{BatchSampler, SegmentSpec, TRAIN_PAD_ACTION, sample_trajectory_prompt};
+pub use scalar::Scalar;
+pub use synthetic::synthetic_batch;
+pub use trainer::{IterMetrics, TrainConfig, train};
+pub use workspace::Workspace;

@@ -11,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 /// leading step in the padded rows.
 pub fn synthetic_batch(cfg: &ModelConfig, rows: usize, pad_rows: usize, rng: &mut impl Rng) -> Batch<f32> {
     let (k, s, a) = (cfg.context, cfg.state_dim, cfg.act_dim);
-    let mut normal = |n: usize, rng: &mut dyn rand::RngCore| (0..n).map(|_| StandardNormal.sample(rng)).collect::<Vec<f32>>();
+    let normal = |n: usize, rng: &mut dyn rand::RngCore| (0..n).map(|_| StandardNormal.sample(rng)).collect::<Vec<f32>>();
     let mut b = Batch {
         rows,
         states: normal(rows * k * s, rng),

@@ -149,7 +149,9 @@ fn masked_softmax<T: Scalar>(p: &mut [T], mask: &[T], t: usize) {
         }
         let mut sum = T::ZERO;
         for s in row.iter_mut() {
-            *s = (*s - mx).exp();
+            // exp(−80) < 2e-35: flush instead of taking libm's slow underflow path
+            let d = *s - mx;
+            *s = if d < T::from_f64(-80.0) { T::ZERO } else { d.exp() };
             sum += *s;
         }
         let inv = T::ONE / sum;

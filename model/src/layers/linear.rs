@@ -4,10 +4,9 @@
 //! memory: parameters, gradients and activations are slices supplied by the caller (the DT's
 //! flat parameter buffer, or a standalone MLP such as SAC's).
 
-use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_atb_acc, view, view_mut};
+use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_abt, gemm_atb_acc};
 use crate::scalar::Scalar;
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Par};
+use faer::Accum;
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -37,15 +36,8 @@ impl Linear {
         let rows = inp.len() / i;
         assert!(out.len() == rows * o && inp.len() == rows * i, "linear forward shapes");
         assert!(weight.len() == o * i && bias.len() == o, "linear parameter shapes");
-        let chunk = chunk_rows(rows);
-        let wt = view(weight, o, i).transpose();
-        out.par_chunks_mut(chunk * o).zip(inp.par_chunks(chunk * i)).for_each(|(y, x)| {
-            for row in y.chunks_exact_mut(o) {
-                row.copy_from_slice(bias);
-            }
-            let r = x.len() / i;
-            matmul(view_mut(y, r, o), Accum::Add, view(x, r, i), wt, T::ONE, Par::Seq);
-        });
+        out.par_chunks_mut(chunk_rows(rows) * o).for_each(|y| y.chunks_exact_mut(o).for_each(|row| row.copy_from_slice(bias)));
+        gemm_abt(out, Accum::Add, inp, weight, rows, i, o);
     }
 
     /// Backward: `dweight += doutᵀ·inp`, `dbias += Σ_rows dout`, and if given `dinp = dout·W`

@@ -14,9 +14,11 @@ pub mod manifest;
 pub mod npz;
 pub mod policy;
 pub mod rollout;
+pub mod training;
 
 pub use dataset::Dataset;
 pub use episode::{Episode, TaskArrays};
 pub use error::DataError;
 pub use generate::{GenConfig, GenReport, Quality, generate};
 pub use manifest::{Manifest, TaskRecord};
+pub use training::StateStatsSource;

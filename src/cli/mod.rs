@@ -3,7 +3,9 @@
 mod bench;
 mod gen_cmd;
 mod info;
+mod paper;
 mod progress;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +23,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Generate a dataset: run an expert (or random actions) on every task of a problem.
     Gen(gen_cmd::GenArgs),
+    /// Train one method on a dataset's training tasks (resumable).
+    Train(train::TrainArgs),
     /// Measure throughput; prints JSON with --json.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -31,6 +35,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Gen(args) => gen_cmd::run(&args),
+        Command::Train(args) => train::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     }
 }

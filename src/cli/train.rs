@@ -1,0 +1,209 @@
+//! `mpdt train`: fit one prompted DT variant on a dataset's training tasks.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use data_gen::{Dataset, StateStatsSource};
+use model::{AdamWConfig, ModelConfig, PromptKind, TrainConfig, train};
+use serde::{Deserialize, Serialize};
+
+use super::paper;
+use super::progress::bar;
+
+/// Options of `mpdt train`. Unset options take the paper's value for the dataset's problem.
+#[derive(Debug, Clone, Args)]
+pub struct TrainArgs {
+    /// Dataset directory written by `mpdt gen`.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// dt, task-dt, task-learned-dt, pure-learned-dt or trajectory-dt.
+    #[arg(long)]
+    pub method: String,
+    /// Learned prompt length L = 3n (task-learned-dt: 0 gives task-dt; default: the paper's).
+    #[arg(long)]
+    pub prompt_len: Option<usize>,
+    /// Trajectory-DT prompt steps H per episode (default: the paper's).
+    #[arg(long)]
+    pub prompt_steps: Option<usize>,
+    /// Trajectory-DT prompt episodes J.
+    #[arg(long)]
+    pub prompt_episodes: Option<usize>,
+    /// Iterations (default: 6000; 15500 for ml10).
+    #[arg(long)]
+    pub iters: Option<u64>,
+    /// Gradient steps per iteration.
+    #[arg(long, default_value_t = 10)]
+    pub steps_per_iter: u64,
+    /// Segments per training task per gradient step.
+    #[arg(long, default_value_t = 16)]
+    pub batch_per_task: usize,
+    /// Seed of initialisation, sampling and dropout.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Peak learning rate (default: 1e-3 for a learned prompt of length 30, else 1e-4).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Linear warm-up steps.
+    #[arg(long, default_value_t = 10_000)]
+    pub warmup: u64,
+    /// Embedding size H.
+    #[arg(long, default_value_t = 128)]
+    pub hidden: usize,
+    /// Transformer blocks.
+    #[arg(long, default_value_t = 3)]
+    pub layers: usize,
+    /// Attention heads.
+    #[arg(long, default_value_t = 1)]
+    pub heads: usize,
+    /// Context length K in steps.
+    #[arg(long, default_value_t = 20)]
+    pub context: usize,
+    /// Dropout probability.
+    #[arg(long, default_value_t = 0.1)]
+    pub dropout: f64,
+    /// train-tasks (default; no test-task data reaches training) or all-tasks (the
+    /// reference's `average_state_mean`, which uses test-task states for normalisation).
+    #[arg(long, default_value = "train-tasks")]
+    pub state_stats: String,
+    /// Write a checkpoint every this many iterations.
+    #[arg(long, default_value_t = 100)]
+    pub checkpoint_every: u64,
+    /// Run directory (re-running the same command resumes it).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// What `config.toml` of a run records: where the data came from, plus the trainer's config.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Dataset directory.
+    pub data: PathBuf,
+    /// Problem id of the dataset.
+    pub problem: String,
+    /// Where the state statistics came from.
+    pub state_stats: StateStatsSource,
+    /// The trainer's configuration.
+    pub train: TrainConfig,
+}
+
+/// The run's configuration file.
+pub fn config_path(run: &Path) -> PathBuf {
+    run.join("config.toml")
+}
+
+/// Reads `RUN/config.toml`.
+pub fn load_run_config(run: &Path) -> anyhow::Result<RunConfig> {
+    let path = config_path(run);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+fn parse_stats(s: &str) -> anyhow::Result<StateStatsSource> {
+    match s {
+        "train-tasks" => Ok(StateStatsSource::TrainTasks),
+        "all-tasks" => Ok(StateStatsSource::AllTasks),
+        other => anyhow::bail!("unknown --state-stats '{other}' (known: train-tasks, all-tasks)"),
+    }
+}
+
+/// The prompt variant for a method name and the problem's defaults.
+pub fn prompt_kind(method: &str, problem: &str, args: &TrainArgs) -> anyhow::Result<PromptKind> {
+    let learned = args.prompt_len.unwrap_or(paper::learned_prompt_len(problem));
+    let (j, h) = paper::trajectory_prompt(problem);
+    Ok(match method {
+        "dt" => PromptKind::Dt,
+        "task-dt" => PromptKind::TaskDt,
+        "task-learned-dt" => PromptKind::task_learned_from_len(learned)?,
+        "pure-learned-dt" => PromptKind::pure_learned_from_len(learned)?,
+        "trajectory-dt" => PromptKind::TrajectoryDt {
+            episodes: args.prompt_episodes.unwrap_or(j),
+            steps: args.prompt_steps.unwrap_or(h),
+        },
+        other => anyhow::bail!(
+            "unknown method '{other}' (known: dt, task-dt, task-learned-dt, pure-learned-dt, trajectory-dt)"
+        ),
+    })
+}
+
+/// Builds the run configuration from the arguments and the dataset.
+pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConfig> {
+    let m = dataset.manifest();
+    let problem = physics_envs::problem(&m.problem)?;
+    let spec = problem.spec();
+    let prompt = prompt_kind(&args.method, &m.problem, args)?;
+    let model = ModelConfig::new(m.obs_dim, m.act_dim, m.task_dim)
+        .hidden(args.hidden)
+        .layers(args.layers)
+        .heads(args.heads)
+        .context(args.context)
+        .dropout(args.dropout)
+        .prompt(prompt);
+    model.validate()?;
+    let lr = args.lr.unwrap_or(paper::learning_rate(prompt.learned_tokens() * 3));
+    let optim = AdamWConfig {
+        lr,
+        warmup_steps: args.warmup,
+        ..AdamWConfig::default()
+    };
+    let train = TrainConfig::new(model)
+        .seed(args.seed)
+        .iterations(args.iters.unwrap_or(paper::iterations(&m.problem)))
+        .steps_per_iter(args.steps_per_iter)
+        .batch_per_task(args.batch_per_task)
+        .optim(optim)
+        .rtg_scale(spec.rtg_scale)
+        .checkpoint_every(args.checkpoint_every);
+    Ok(RunConfig {
+        data: args.data.clone(),
+        problem: m.problem.clone(),
+        state_stats: parse_stats(&args.state_stats)?,
+        train,
+    })
+}
+
+/// Writes `config.toml` for a new run, or checks that a resumed run was started the same way.
+pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
+    std::fs::create_dir_all(run).with_context(|| format!("creating {}", run.display()))?;
+    let path = config_path(run);
+    if path.exists() {
+        let existing = load_run_config(run)?;
+        anyhow::ensure!(
+            existing == *config,
+            "{} was started with different settings; use a new --out or the original options",
+            path.display()
+        );
+        return Ok(());
+    }
+    let text = toml::to_string(config).context("serialising the run configuration")?;
+    data_gen::dataset::write_atomic(&path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Trains (or resumes) the run.
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let dataset = Dataset::open(&args.data)?;
+    let config = run_config(args, &dataset)?;
+    prepare_run_dir(&args.out, &config)?;
+    let (tasks, stats) = dataset.training_set(config.state_stats)?;
+    let total = config.train.iterations;
+    let progress = bar(total, &config.train.model.prompt.method().to_string());
+    let checkpoint = train(&config.train, &args.out, &tasks, &stats, |m| {
+        progress.set_position(m.iter);
+        progress.set_message(format!("loss {:.4}", m.loss));
+        if progress.is_hidden() && (m.iter % 100 == 0 || m.iter == total) {
+            eprintln!("iter {:>6}  step {:>7}  loss {:.5}  lr {:.2e}  grad {:.3}  {:.0} tok/s", m.iter, m.step, m.loss, m.lr, m.grad_norm, m.tokens_per_sec);
+        }
+    })
+    .with_context(|| format!("training {}", args.out.display()))?;
+    progress.finish_and_clear();
+    println!(
+        "trained {} on {} tasks for {} iterations ({} steps): {}",
+        config.train.model.prompt.method(),
+        tasks.len(),
+        checkpoint.iteration,
+        checkpoint.step,
+        args.out.join("checkpoint.safetensors").display()
+    );
+    Ok(())
+}

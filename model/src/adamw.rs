@@ -30,7 +30,15 @@ pub struct AdamWConfig {
 
 impl Default for AdamWConfig {
     fn default() -> Self {
-        Self { lr: 1e-4, beta1: 0.9, beta2: 0.999, eps: 1e-8, weight_decay: 1e-4, warmup_steps: 10_000, grad_clip: 0.25 }
+        Self {
+            lr: 1e-4,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay: 1e-4,
+            warmup_steps: 10_000,
+            grad_clip: 0.25,
+        }
     }
 }
 
@@ -76,7 +84,11 @@ pub struct AdamW {
 impl AdamW {
     /// Zero state for `n` parameters.
     pub fn new(n: usize) -> Self {
-        Self { m: vec![0.0; n], v: vec![0.0; n], t: 0 }
+        Self {
+            m: vec![0.0; n],
+            v: vec![0.0; n],
+            t: 0,
+        }
     }
 
     /// One PyTorch-AdamW update at learning rate `lr`:
@@ -93,7 +105,11 @@ impl AdamW {
         params
             .par_chunks_mut(CHUNK)
             .zip(grads.par_chunks(CHUNK))
-            .zip(self.m.par_chunks_mut(CHUNK).zip(self.v.par_chunks_mut(CHUNK)))
+            .zip(
+                self.m
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.v.par_chunks_mut(CHUNK)),
+            )
             .for_each(|((p, g), (m, v))| {
                 for i in 0..p.len() {
                     p[i] *= decay;
@@ -109,12 +125,17 @@ impl AdamW {
 /// `max_norm/(norm + 1e-6)` if that is below 1 (`torch.nn.utils.clip_grad_norm_`). Returns the
 /// norm before clipping.
 pub fn clip_grad_norm(grads: &mut [f32], max_norm: f64) -> f64 {
-    let partial: Vec<f64> = grads.par_chunks(CHUNK).map(|g| g.iter().map(|&x| (x as f64) * (x as f64)).sum()).collect();
+    let partial: Vec<f64> = grads
+        .par_chunks(CHUNK)
+        .map(|g| g.iter().map(|&x| (x as f64) * (x as f64)).sum())
+        .collect();
     let norm = partial.iter().sum::<f64>().sqrt();
     let coef = max_norm / (norm + 1e-6);
     if coef < 1.0 {
         let c = coef as f32;
-        grads.par_chunks_mut(CHUNK).for_each(|g| g.iter_mut().for_each(|x| *x *= c));
+        grads
+            .par_chunks_mut(CHUNK)
+            .for_each(|g| g.iter_mut().for_each(|x| *x *= c));
     }
     norm
 }

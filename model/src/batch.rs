@@ -45,7 +45,11 @@ pub struct Batch<T = f32> {
 impl<T: Scalar> Batch<T> {
     /// Converts the element type (f32 batches to f64 for gradient checks).
     pub fn cast<U: Scalar>(&self) -> Batch<U> {
-        let c = |v: &[T]| v.iter().map(|x| U::from_f64(x.to_f64())).collect::<Vec<U>>();
+        let c = |v: &[T]| {
+            v.iter()
+                .map(|x| U::from_f64(x.to_f64()))
+                .collect::<Vec<U>>()
+        };
         Batch {
             rows: self.rows,
             states: c(&self.states),
@@ -69,29 +73,63 @@ impl<T: Scalar> Batch<T> {
     pub fn validate(&self, cfg: &ModelConfig) -> Result<()> {
         let (r, k) = (self.rows, cfg.context);
         let check = |what: &str, expected: usize, got: usize| {
-            if expected == got { Ok(()) } else { Err(ModelError::Shape { what: what.to_string(), expected, got }) }
+            if expected == got {
+                Ok(())
+            } else {
+                Err(ModelError::Shape {
+                    what: what.to_string(),
+                    expected,
+                    got,
+                })
+            }
         };
         check("batch.states", r * k * cfg.state_dim, self.states.len())?;
         check("batch.actions", r * k * cfg.act_dim, self.actions.len())?;
         check("batch.rtg", r * k, self.rtg.len())?;
         check("batch.timesteps", r * k, self.timesteps.len())?;
         check("batch.mask", r * k, self.mask.len())?;
-        check("batch.task", if cfg.prompt.uses_task_param() { r * cfg.task_dim } else { 0 }, self.task.len())?;
+        check(
+            "batch.task",
+            if cfg.prompt.uses_task_param() {
+                r * cfg.task_dim
+            } else {
+                0
+            },
+            self.task.len(),
+        )?;
         let tp = cfg.prompt.prompt_steps();
         match &self.prompt {
             Some(p) => {
                 check("batch.prompt.steps", tp, p.steps)?;
-                check("batch.prompt.states", r * tp * cfg.state_dim, p.states.len())?;
-                check("batch.prompt.actions", r * tp * cfg.act_dim, p.actions.len())?;
+                check(
+                    "batch.prompt.states",
+                    r * tp * cfg.state_dim,
+                    p.states.len(),
+                )?;
+                check(
+                    "batch.prompt.actions",
+                    r * tp * cfg.act_dim,
+                    p.actions.len(),
+                )?;
                 check("batch.prompt.rtg", r * tp, p.rtg.len())?;
                 check("batch.prompt.timesteps", r * tp, p.timesteps.len())?;
                 check("batch.prompt.mask", r * tp, p.mask.len())?;
             }
             None => check("batch.prompt.steps", tp, 0)?,
         }
-        let max_t = self.timesteps.iter().chain(self.prompt.iter().flat_map(|p| &p.timesteps)).copied().max().unwrap_or(0);
+        let max_t = self
+            .timesteps
+            .iter()
+            .chain(self.prompt.iter().flat_map(|p| &p.timesteps))
+            .copied()
+            .max()
+            .unwrap_or(0);
         if max_t >= cfg.max_ep_len {
-            return Err(ModelError::Shape { what: "batch.timesteps (max value)".into(), expected: cfg.max_ep_len - 1, got: max_t });
+            return Err(ModelError::Shape {
+                what: "batch.timesteps (max value)".into(),
+                expected: cfg.max_ep_len - 1,
+                got: max_t,
+            });
         }
         Ok(())
     }

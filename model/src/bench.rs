@@ -40,10 +40,16 @@ pub struct BenchRecord {
 
 /// Analytic forward FLOPs, as `torch_dt_bench.py::fwd_flops`.
 pub fn forward_flops(cfg: &ModelConfig, rows: usize) -> f64 {
-    let (h, l, t, k) = (cfg.hidden as f64, cfg.layers as f64, cfg.seq_len() as f64, cfg.context as f64);
+    let (h, l, t, k) = (
+        cfg.hidden as f64,
+        cfg.layers as f64,
+        cfg.seq_len() as f64,
+        cfg.context as f64,
+    );
     let per_tok = 2.0 * h * 3.0 * h + 2.0 * h * h + 2.0 * h * 4.0 * h * 2.0;
     let attn = 2.0 * t * t * h * 2.0;
-    let emb = 2.0 * k * h * (1 + cfg.state_dim + cfg.act_dim) as f64 + 2.0 * k * h * cfg.act_dim as f64;
+    let emb =
+        2.0 * k * h * (1 + cfg.state_dim + cfg.act_dim) as f64 + 2.0 * k * h * cfg.act_dim as f64;
     rows as f64 * (l * (t * per_tok + attn) + emb)
 }
 
@@ -55,7 +61,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Times `reps` training steps after `warmup` untimed ones.
 pub fn bench_train(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -> BenchRecord {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).expect("valid bench config");
+    let mut model =
+        DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).expect("valid bench config");
     let batch = synthetic_batch(cfg, rows, rows / 10, &mut rng);
     let mut ws = Workspace::new(cfg, rows);
     let mut grads = vec![0.0f32; model.params.len()];
@@ -65,7 +72,9 @@ pub fn bench_train(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
     for step in 0..(warmup + reps) as u64 {
         let t0 = Instant::now();
         let mode = Mode::Train { seed: 0, step };
-        model.forward(&mut ws, &batch, mode).expect("bench batch fits");
+        model
+            .forward(&mut ws, &batch, mode)
+            .expect("bench batch fits");
         model.loss(&mut ws, &batch);
         grads.fill(0.0);
         model.backward(&mut ws, &batch, &mut grads, mode);
@@ -87,7 +96,9 @@ pub fn bench_infer(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
     let mut times = Vec::new();
     for i in 0..warmup + reps {
         let t0 = Instant::now();
-        model.forward(&mut ws, &batch, Mode::Eval).expect("bench batch fits");
+        model
+            .forward(&mut ws, &batch, Mode::Eval)
+            .expect("bench batch fits");
         if i >= warmup {
             times.push(t0.elapsed().as_secs_f64());
         }
@@ -114,7 +125,10 @@ fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64
 /// The full suite on a dedicated rayon pool of `threads` threads (0 = all cores): training at
 /// batch 560 and 16 and inference over 100 contexts, for `dt` and `task-learned-dt` (L = 15).
 pub fn bench_suite(threads: usize) -> Vec<BenchRecord> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("rayon pool");
     pool.install(|| {
         let base = ModelConfig::new(20, 6, 1);
         let mut out = Vec::new();

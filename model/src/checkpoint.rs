@@ -12,8 +12,8 @@ use crate::data::StateStats;
 use crate::decision_transformer::DecisionTransformer;
 use crate::error::{ModelError, Result};
 use crate::trainer::TrainConfig;
-use safetensors::tensor::{Dtype, TensorView};
 use safetensors::SafeTensors;
+use safetensors::tensor::{Dtype, TensorView};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -48,7 +48,10 @@ fn to_json(v: &impl serde::Serialize) -> String {
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> ModelError {
-    ModelError::Checkpoint { path: path.to_path_buf(), reason: reason.into() }
+    ModelError::Checkpoint {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
 }
 
 impl Checkpoint {
@@ -58,12 +61,32 @@ impl Checkpoint {
         let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
         for t in &idx.tensors {
             let r = t.range.clone();
-            owned.push((t.name.clone(), t.shape.clone(), bytes(&self.model.params[r.clone()])));
-            owned.push((format!("optimizer.m.{}", t.name), t.shape.clone(), bytes(&self.optimizer.m[r.clone()])));
-            owned.push((format!("optimizer.v.{}", t.name), t.shape.clone(), bytes(&self.optimizer.v[r])));
+            owned.push((
+                t.name.clone(),
+                t.shape.clone(),
+                bytes(&self.model.params[r.clone()]),
+            ));
+            owned.push((
+                format!("optimizer.m.{}", t.name),
+                t.shape.clone(),
+                bytes(&self.optimizer.m[r.clone()]),
+            ));
+            owned.push((
+                format!("optimizer.v.{}", t.name),
+                t.shape.clone(),
+                bytes(&self.optimizer.v[r]),
+            ));
         }
-        owned.push(("state_stats.mean".into(), vec![self.stats.mean.len()], bytes(&self.stats.mean)));
-        owned.push(("state_stats.std".into(), vec![self.stats.std.len()], bytes(&self.stats.std)));
+        owned.push((
+            "state_stats.mean".into(),
+            vec![self.stats.mean.len()],
+            bytes(&self.stats.mean),
+        ));
+        owned.push((
+            "state_stats.std".into(),
+            vec![self.stats.std.len()],
+            bytes(&self.stats.std),
+        ));
         let views = owned
             .iter()
             .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
@@ -83,7 +106,8 @@ impl Checkpoint {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect();
-        let data = safetensors::serialize(views, Some(meta)).map_err(|e| bad(path, e.to_string()))?;
+        let data =
+            safetensors::serialize(views, Some(meta)).map_err(|e| bad(path, e.to_string()))?;
         let tmp = path.with_extension("safetensors.tmp");
         std::fs::write(&tmp, data).map_err(|e| ModelError::io(&tmp, e))?;
         std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
@@ -92,19 +116,48 @@ impl Checkpoint {
     /// Reads a checkpoint written by [`Checkpoint::save`].
     pub fn load(path: &Path) -> Result<Self> {
         let data = std::fs::read(path).map_err(|e| ModelError::io(path, e))?;
-        let (_, header) = SafeTensors::read_metadata(&data).map_err(|e| bad(path, e.to_string()))?;
-        let meta = header.metadata().clone().ok_or_else(|| bad(path, "no metadata"))?;
-        let get = |k: &str| meta.get(k).ok_or_else(|| bad(path, format!("metadata key `{k}` missing")));
+        let (_, header) =
+            SafeTensors::read_metadata(&data).map_err(|e| bad(path, e.to_string()))?;
+        let meta = header
+            .metadata()
+            .clone()
+            .ok_or_else(|| bad(path, "no metadata"))?;
+        let get = |k: &str| {
+            meta.get(k)
+                .ok_or_else(|| bad(path, format!("metadata key `{k}` missing")))
+        };
         if get("format")? != FORMAT || get("version")? != VERSION {
-            return Err(bad(path, format!("format {} version {}, expected {FORMAT} {VERSION}", get("format")?, get("version")?)));
+            return Err(bad(
+                path,
+                format!(
+                    "format {} version {}, expected {FORMAT} {VERSION}",
+                    get("format")?,
+                    get("version")?
+                ),
+            ));
         }
-        let num = |k: &str| get(k)?.parse::<u64>().map_err(|e| bad(path, format!("{k}: {e}")));
-        let train_config: TrainConfig = serde_json::from_str(get("train_config")?).map_err(|e| bad(path, format!("train_config: {e}")))?;
+        let num = |k: &str| {
+            get(k)?
+                .parse::<u64>()
+                .map_err(|e| bad(path, format!("{k}: {e}")))
+        };
+        let train_config: TrainConfig = serde_json::from_str(get("train_config")?)
+            .map_err(|e| bad(path, format!("train_config: {e}")))?;
         let st = SafeTensors::deserialize(&data).map_err(|e| bad(path, e.to_string()))?;
         let read = |name: &str, out: &mut [f32]| -> Result<()> {
-            let t = st.tensor(name).map_err(|_| bad(path, format!("tensor `{name}` missing")))?;
+            let t = st
+                .tensor(name)
+                .map_err(|_| bad(path, format!("tensor `{name}` missing")))?;
             if t.dtype() != Dtype::F32 || t.data().len() != out.len() * 4 {
-                return Err(bad(path, format!("tensor `{name}`: {:?} with {} bytes, expected F32 × {}", t.dtype(), t.data().len(), out.len())));
+                return Err(bad(
+                    path,
+                    format!(
+                        "tensor `{name}`: {:?} with {} bytes, expected F32 × {}",
+                        t.dtype(),
+                        t.data().len(),
+                        out.len()
+                    ),
+                ));
             }
             for (o, c) in out.iter_mut().zip(t.data().chunks_exact(4)) {
                 *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
@@ -112,17 +165,36 @@ impl Checkpoint {
             Ok(())
         };
         let cfg = train_config.model.clone();
-        let mut model = DecisionTransformer::from_params(cfg.clone(), vec![0.0; crate::params::ParamIndex::new(&cfg).len])?;
+        let mut model = DecisionTransformer::from_params(
+            cfg.clone(),
+            vec![0.0; crate::params::ParamIndex::new(&cfg).len],
+        )?;
         let mut optimizer = AdamW::new(model.params.len());
         optimizer.t = num("adam_step")?;
         for t in model.index.tensors.clone() {
             read(&t.name, &mut model.params[t.range.clone()])?;
-            read(&format!("optimizer.m.{}", t.name), &mut optimizer.m[t.range.clone()])?;
-            read(&format!("optimizer.v.{}", t.name), &mut optimizer.v[t.range])?;
+            read(
+                &format!("optimizer.m.{}", t.name),
+                &mut optimizer.m[t.range.clone()],
+            )?;
+            read(
+                &format!("optimizer.v.{}", t.name),
+                &mut optimizer.v[t.range],
+            )?;
         }
-        let mut stats = StateStats { mean: vec![0.0; cfg.state_dim], std: vec![0.0; cfg.state_dim] };
+        let mut stats = StateStats {
+            mean: vec![0.0; cfg.state_dim],
+            std: vec![0.0; cfg.state_dim],
+        };
         read("state_stats.mean", &mut stats.mean)?;
         read("state_stats.std", &mut stats.std)?;
-        Ok(Self { model, optimizer, stats, train_config, iteration: num("iteration")?, step: num("step")? })
+        Ok(Self {
+            model,
+            optimizer,
+            stats,
+            train_config,
+            iteration: num("iteration")?,
+            step: num("step")?,
+        })
     }
 }

@@ -36,15 +36,23 @@ impl PromptKind {
     pub fn task_learned_from_len(len: usize) -> Result<Self> {
         match len {
             0 => Ok(Self::TaskDt),
-            l if l % 3 == 0 => Ok(Self::TaskLearnedDt { tokens: l / 3 }),
-            l => Err(ModelError::InvalidConfig { field: "prompt_len", value: l.to_string(), reason: "must be a multiple of 3 (n tokens per R/s/a type)" }),
+            l if l.is_multiple_of(3) => Ok(Self::TaskLearnedDt { tokens: l / 3 }),
+            l => Err(ModelError::InvalidConfig {
+                field: "prompt_len",
+                value: l.to_string(),
+                reason: "must be a multiple of 3 (n tokens per R/s/a type)",
+            }),
         }
     }
 
     /// `pure-learned-dt` from `--prompt-len L = 3n`; `L` must be a positive multiple of 3.
     pub fn pure_learned_from_len(len: usize) -> Result<Self> {
-        if len == 0 || len % 3 != 0 {
-            return Err(ModelError::InvalidConfig { field: "prompt_len", value: len.to_string(), reason: "must be a positive multiple of 3" });
+        if len == 0 || !len.is_multiple_of(3) {
+            return Err(ModelError::InvalidConfig {
+                field: "prompt_len",
+                value: len.to_string(),
+                reason: "must be a positive multiple of 3",
+            });
         }
         Ok(Self::PureLearnedDt { tokens: len / 3 })
     }
@@ -131,7 +139,18 @@ pub struct ModelConfig {
 impl ModelConfig {
     /// Paper-size model for the given data dimensions.
     pub fn new(state_dim: usize, act_dim: usize, task_dim: usize) -> Self {
-        Self { state_dim, act_dim, task_dim, hidden: 128, layers: 3, heads: 1, context: 20, max_ep_len: 1000, dropout: 0.1, prompt: PromptKind::Dt }
+        Self {
+            state_dim,
+            act_dim,
+            task_dim,
+            hidden: 128,
+            layers: 3,
+            heads: 1,
+            context: 20,
+            max_ep_len: 1000,
+            dropout: 0.1,
+            prompt: PromptKind::Dt,
+        }
     }
     /// Sets the width `H`.
     pub fn hidden(mut self, v: usize) -> Self {
@@ -176,7 +195,13 @@ impl ModelConfig {
 
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field, value: usize, reason| Err(ModelError::InvalidConfig { field, value: value.to_string(), reason });
+        let bad = |field, value: usize, reason| {
+            Err(ModelError::InvalidConfig {
+                field,
+                value: value.to_string(),
+                reason,
+            })
+        };
         if self.state_dim == 0 {
             return bad("state_dim", 0, "must be positive");
         }
@@ -184,9 +209,13 @@ impl ModelConfig {
             return bad("act_dim", 0, "must be positive");
         }
         if self.prompt.uses_task_param() && self.task_dim == 0 {
-            return bad("task_dim", 0, "task-dt and task-learned-dt need a task parameter");
+            return bad(
+                "task_dim",
+                0,
+                "task-dt and task-learned-dt need a task parameter",
+            );
         }
-        if self.hidden == 0 || self.heads == 0 || self.hidden % self.heads != 0 {
+        if self.hidden == 0 || self.heads == 0 || !self.hidden.is_multiple_of(self.heads) {
             return bad("heads", self.heads, "must be positive and divide hidden");
         }
         if self.layers == 0 {
@@ -198,16 +227,30 @@ impl ModelConfig {
         if self.max_ep_len == 0 {
             return bad("max_ep_len", 0, "must be positive");
         }
-        if let PromptKind::TaskLearnedDt { tokens: 0 } | PromptKind::PureLearnedDt { tokens: 0 } = self.prompt {
-            return bad("prompt.tokens", 0, "learned prompts need at least one token per type");
+        if let PromptKind::TaskLearnedDt { tokens: 0 } | PromptKind::PureLearnedDt { tokens: 0 } =
+            self.prompt
+        {
+            return bad(
+                "prompt.tokens",
+                0,
+                "learned prompts need at least one token per type",
+            );
         }
         if let PromptKind::TrajectoryDt { episodes, steps } = self.prompt
             && episodes * steps == 0
         {
-            return bad("prompt.steps", episodes * steps, "trajectory prompts need episodes × steps > 0");
+            return bad(
+                "prompt.steps",
+                episodes * steps,
+                "trajectory prompts need episodes × steps > 0",
+            );
         }
         if !(0.0..1.0).contains(&self.dropout) {
-            return Err(ModelError::InvalidConfig { field: "dropout", value: self.dropout.to_string(), reason: "must be in [0, 1)" });
+            return Err(ModelError::InvalidConfig {
+                field: "dropout",
+                value: self.dropout.to_string(),
+                reason: "must be in [0, 1)",
+            });
         }
         Ok(())
     }
@@ -219,10 +262,18 @@ mod tests {
 
     #[test]
     fn prompt_len_maps_to_tokens_and_rejects_non_multiples_of_three() {
-        assert_eq!(PromptKind::task_learned_from_len(15).unwrap(), PromptKind::TaskLearnedDt { tokens: 5 });
-        assert_eq!(PromptKind::task_learned_from_len(0).unwrap(), PromptKind::TaskDt);
+        assert_eq!(
+            PromptKind::task_learned_from_len(15).unwrap(),
+            PromptKind::TaskLearnedDt { tokens: 5 }
+        );
+        assert_eq!(
+            PromptKind::task_learned_from_len(0).unwrap(),
+            PromptKind::TaskDt
+        );
         assert_eq!(PromptKind::TaskLearnedDt { tokens: 5 }.prompt_tokens(), 18);
-        let err = PromptKind::task_learned_from_len(14).unwrap_err().to_string();
+        let err = PromptKind::task_learned_from_len(14)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("prompt_len = 14"), "{err}");
         assert!(PromptKind::pure_learned_from_len(0).is_err());
     }

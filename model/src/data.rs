@@ -79,8 +79,15 @@ impl StateStats {
         }
         let n = n.max(1) as f64;
         let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
-        let std = sq.iter().zip(&mean).map(|(q, m)| ((q / n - m * m).max(0.0).sqrt() + 1e-6) as f32).collect();
-        Self { mean: mean.into_iter().map(|m| m as f32).collect(), std }
+        let std = sq
+            .iter()
+            .zip(&mean)
+            .map(|(q, m)| ((q / n - m * m).max(0.0).sqrt() + 1e-6) as f32)
+            .collect();
+        Self {
+            mean: mean.into_iter().map(|m| m as f32).collect(),
+            std,
+        }
     }
 
     /// Normalises one observation: `(s − mean)/std`.
@@ -97,14 +104,27 @@ mod tests {
 
     #[test]
     fn returns_to_go_are_suffix_sums() {
-        let t = Trajectory { observations: vec![0.0; 3], actions: vec![0.0; 3], rewards: vec![1.0, 2.0, 3.0] };
+        let t = Trajectory {
+            observations: vec![0.0; 3],
+            actions: vec![0.0; 3],
+            rewards: vec![1.0, 2.0, 3.0],
+        };
         assert_eq!(t.returns_to_go(), vec![6.0, 5.0, 3.0]);
     }
 
     #[test]
     fn stats_are_mean_and_std_plus_epsilon() {
-        let tr = Trajectory { observations: vec![1.0, 10.0, 3.0, 10.0], actions: vec![0.0; 2], rewards: vec![0.0; 2] };
-        let task = TaskData { index: 0, param: vec![], trajectories: vec![tr], prompts: vec![] };
+        let tr = Trajectory {
+            observations: vec![1.0, 10.0, 3.0, 10.0],
+            actions: vec![0.0; 2],
+            rewards: vec![0.0; 2],
+        };
+        let task = TaskData {
+            index: 0,
+            param: vec![],
+            trajectories: vec![tr],
+            prompts: vec![],
+        };
         let s = StateStats::from_tasks([&task], 2);
         assert_eq!(s.mean, vec![2.0, 10.0]);
         assert!((s.std[0] - 1.000001).abs() < 1e-6 && (s.std[1] - 1e-6).abs() < 1e-9);

@@ -29,31 +29,60 @@ pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, 
 }
 
 /// `out[m×n] (=|+=) a[m×k] · bᵀ` with `b` stored `[n×k]`: the Linear forward `x·Wᵀ`.
-pub fn gemm_abt<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], m: usize, k: usize, n: usize) {
-    assert!(out.len() == m * n && a.len() == m * k && b.len() == n * k, "gemm_abt shapes");
+pub fn gemm_abt<T: Scalar>(
+    out: &mut [T],
+    acc: Accum,
+    a: &[T],
+    b: &[T],
+    m: usize,
+    k: usize,
+    n: usize,
+) {
+    assert!(
+        out.len() == m * n && a.len() == m * k && b.len() == n * k,
+        "gemm_abt shapes"
+    );
     let rows = chunk_rows(m);
     let bt = view(b, n, k).transpose();
-    out.par_chunks_mut(rows * n).zip(a.par_chunks(rows * k)).for_each(|(o, a)| {
-        let r = a.len() / k.max(1);
-        matmul(view_mut(o, r, n), acc, view(a, r, k), bt, T::ONE, Par::Seq);
-    });
+    out.par_chunks_mut(rows * n)
+        .zip(a.par_chunks(rows * k))
+        .for_each(|(o, a)| {
+            let r = a.len() / k.max(1);
+            matmul(view_mut(o, r, n), acc, view(a, r, k), bt, T::ONE, Par::Seq);
+        });
 }
 
 /// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
-pub fn gemm_ab<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], m: usize, k: usize, n: usize) {
-    assert!(out.len() == m * n && a.len() == m * k && b.len() == k * n, "gemm_ab shapes");
+pub fn gemm_ab<T: Scalar>(
+    out: &mut [T],
+    acc: Accum,
+    a: &[T],
+    b: &[T],
+    m: usize,
+    k: usize,
+    n: usize,
+) {
+    assert!(
+        out.len() == m * n && a.len() == m * k && b.len() == k * n,
+        "gemm_ab shapes"
+    );
     let rows = chunk_rows(m);
     let b = view(b, k, n);
-    out.par_chunks_mut(rows * n).zip(a.par_chunks(rows * k)).for_each(|(o, a)| {
-        let r = a.len() / k.max(1);
-        matmul(view_mut(o, r, n), acc, view(a, r, k), b, T::ONE, Par::Seq);
-    });
+    out.par_chunks_mut(rows * n)
+        .zip(a.par_chunks(rows * k))
+        .for_each(|(o, a)| {
+            let r = a.len() / k.max(1);
+            matmul(view_mut(o, r, n), acc, view(a, r, k), b, T::ONE, Par::Seq);
+        });
 }
 
 /// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
 /// over all `m` rows in one product per block of output rows (no partial buffers).
 pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usize, k: usize) {
-    assert!(out.len() == n * k && a.len() == m * n && b.len() == m * k, "gemm_atb shapes");
+    assert!(
+        out.len() == n * k && a.len() == m * n && b.len() == m * k,
+        "gemm_atb shapes"
+    );
     let blocks = if n >= 32 { 2 } else { 1 };
     let per = n.div_ceil(blocks);
     let a = view(a, m, n);
@@ -86,7 +115,13 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     /// Naive triple loop: `c[m×n] = Σ_p a(i,p) b(p,j)` with accessor closures.
-    fn naive(m: usize, n: usize, kk: usize, a: impl Fn(usize, usize) -> f64, b: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+    fn naive(
+        m: usize,
+        n: usize,
+        kk: usize,
+        a: impl Fn(usize, usize) -> f64,
+        b: impl Fn(usize, usize) -> f64,
+    ) -> Vec<f64> {
         let mut c = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
@@ -107,8 +142,14 @@ mod tests {
     }
 
     /// Shapes straddle faer's tile sizes (15/16/17, 127/128/129) and the row-chunk boundary.
-    const SHAPES: [(usize, usize, usize); 6] =
-        [(15, 16, 17), (16, 17, 15), (127, 128, 129), (129, 3, 64), (4097, 17, 33), (1, 129, 1)];
+    const SHAPES: [(usize, usize, usize); 6] = [
+        (15, 16, 17),
+        (16, 17, 15),
+        (127, 128, 129),
+        (129, 3, 64),
+        (4097, 17, 33),
+        (1, 129, 1),
+    ];
 
     #[test]
     fn gemm_abt_matches_naive_replace_and_add() {
@@ -136,7 +177,10 @@ mod tests {
             let b = rand_vec(&mut rng, k * n);
             let mut out = vec![0.0; m * n];
             gemm_ab(&mut out, Accum::Replace, &a, &b, m, k, n);
-            assert_close(&out, &naive(m, n, k, |i, p| a[i * k + p], |p, j| b[p * n + j]));
+            assert_close(
+                &out,
+                &naive(m, n, k, |i, p| a[i * k + p], |p, j| b[p * n + j]),
+            );
             // aᵀ·b with a [m×k], b [m×n] → [k×n]
             let b2 = rand_vec(&mut rng, m * n);
             let init = rand_vec(&mut rng, k * n);

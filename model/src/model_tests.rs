@@ -14,14 +14,29 @@ const KINDS: [PromptKind; 5] = [
     PromptKind::TaskDt,
     PromptKind::TaskLearnedDt { tokens: 2 },
     PromptKind::PureLearnedDt { tokens: 1 },
-    PromptKind::TrajectoryDt { episodes: 1, steps: 2 },
+    PromptKind::TrajectoryDt {
+        episodes: 1,
+        steps: 2,
+    },
 ];
 
 fn tiny(kind: PromptKind) -> ModelConfig {
-    ModelConfig::new(3, 2, 2).hidden(8).layers(2).heads(2).context(4).max_ep_len(40).dropout(0.2).prompt(kind)
+    ModelConfig::new(3, 2, 2)
+        .hidden(8)
+        .layers(2)
+        .heads(2)
+        .context(4)
+        .max_ep_len(40)
+        .dropout(0.2)
+        .prompt(kind)
 }
 
-fn loss_of(model: &DecisionTransformer<f64>, ws: &mut Workspace<f64>, batch: &Batch<f64>, mode: Mode) -> f64 {
+fn loss_of(
+    model: &DecisionTransformer<f64>,
+    ws: &mut Workspace<f64>,
+    batch: &Batch<f64>,
+    mode: Mode,
+) -> f64 {
     model.forward(ws, batch, mode).unwrap();
     model.loss(ws, batch)
 }
@@ -31,7 +46,10 @@ fn relu_pattern(ws: &Workspace<f64>) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for b in &ws.blocks {
-        b.fc.iter().map(|v| *v > 0.0).collect::<Vec<_>>().hash(&mut h);
+        b.fc.iter()
+            .map(|v| *v > 0.0)
+            .collect::<Vec<_>>()
+            .hash(&mut h);
     }
     h.finish()
 }
@@ -45,7 +63,10 @@ fn whole_model_gradients_match_finite_differences_for_every_prompt_kind() {
         // 3 rows, the first left-padded: exercises fully masked query rows and the loss mask
         let mut batch = synthetic_batch(&cfg, 3, 1, &mut rng).cast::<f64>();
         // keep targets inside tanh's range so the loss is smooth and gradients are O(1)
-        batch.actions.iter_mut().for_each(|a| *a = a.clamp(-0.9, 0.9));
+        batch
+            .actions
+            .iter_mut()
+            .for_each(|a| *a = a.clamp(-0.9, 0.9));
         let mut ws = Workspace::new(&cfg, 3);
         let mode = Mode::Train { seed: 5, step: 9 };
         loss_of(&model, &mut ws, &batch, mode);
@@ -71,7 +92,12 @@ fn prompt_parameters_receive_gradient_and_padding_gets_none() {
     loss_of(&model, &mut ws, &batch, Mode::Eval);
     let mut grads = vec![0.0; model.params.len()];
     model.backward(&mut ws, &batch, &mut grads, Mode::Eval);
-    for name in ["prompt_z.return", "prompt_z.state", "prompt_z.action", "embed_task.weight"] {
+    for name in [
+        "prompt_z.return",
+        "prompt_z.state",
+        "prompt_z.action",
+        "embed_task.weight",
+    ] {
         let r = model.index.get(name).unwrap().range.clone();
         assert!(grads[r].iter().any(|g| *g != 0.0), "{name} got no gradient");
     }
@@ -93,7 +119,9 @@ fn variants_share_the_trunk_and_differ_only_through_the_prompt_tokens() {
     let mut unshared = Vec::new();
     for t in task.index.tensors.clone() {
         match dt.index.get(&t.name) {
-            Some(src) => task.params[t.range.clone()].copy_from_slice(&dt.params[src.range.clone()]),
+            Some(src) => {
+                task.params[t.range.clone()].copy_from_slice(&dt.params[src.range.clone()])
+            }
             None => unshared.push(t.name.clone()),
         }
     }
@@ -107,14 +135,28 @@ fn variants_share_the_trunk_and_differ_only_through_the_prompt_tokens() {
     batch_task.task = (0..4 * 2).map(|i| i as f64 * 0.3).collect();
     let base = run(&dt, &batch_dt);
     let with_prompt = run(&task, &batch_task);
-    assert!(base.iter().zip(&with_prompt).any(|(a, b)| (a - b).abs() > 1e-6), "the task prompt must influence the actions");
+    assert!(
+        base.iter()
+            .zip(&with_prompt)
+            .any(|(a, b)| (a - b).abs() > 1e-6),
+        "the task prompt must influence the actions"
+    );
     // a different c changes the actions of that row only
     let mut other = batch_task.clone();
     other.task[0] += 1.0;
     let moved = run(&task, &other);
     let per_row = 4 * 2;
-    assert!(moved[..per_row].iter().zip(&with_prompt[..per_row]).any(|(a, b)| (a - b).abs() > 1e-9));
-    assert_eq!(moved[per_row..], with_prompt[per_row..], "rows are independent");
+    assert!(
+        moved[..per_row]
+            .iter()
+            .zip(&with_prompt[..per_row])
+            .any(|(a, b)| (a - b).abs() > 1e-9)
+    );
+    assert_eq!(
+        moved[per_row..],
+        with_prompt[per_row..],
+        "rows are independent"
+    );
     // the same c for every row: identical trajectories give identical actions across tasks
     let mut same = batch_task.clone();
     same.task.iter_mut().for_each(|c| *c = 0.7);
@@ -128,6 +170,10 @@ fn variants_share_the_trunk_and_differ_only_through_the_prompt_tokens() {
     }
     let out = run(&task, &same);
     for r in 1..4 {
-        assert_eq!(out[r * 8..(r + 1) * 8], out[..8], "Task-DT with constant c behaves as one policy");
+        assert_eq!(
+            out[r * 8..(r + 1) * 8],
+            out[..8],
+            "Task-DT with constant c behaves as one policy"
+        );
     }
 }

@@ -58,13 +58,22 @@ pub struct LinearParams {
 impl LinearParams {
     /// Forward through the layer using parameters from `params`.
     pub fn forward<T: Scalar>(&self, params: &[T], out: &mut [T], inp: &[T]) {
-        self.layer.forward(out, inp, &params[self.w.clone()], &params[self.b.clone()]);
+        self.layer
+            .forward(out, inp, &params[self.w.clone()], &params[self.b.clone()]);
     }
 
     /// Backward accumulating the parameter gradients into `grads`; `dinp` is overwritten.
-    pub fn backward<T: Scalar>(&self, params: &[T], grads: &mut [T], dinp: Option<&mut [T]>, dout: &[T], inp: &[T]) {
+    pub fn backward<T: Scalar>(
+        &self,
+        params: &[T],
+        grads: &mut [T],
+        dinp: Option<&mut [T]>,
+        dout: &[T],
+        inp: &[T],
+    ) {
         let (dw, db) = grads[self.w.start..self.b.end].split_at_mut(self.w.len());
-        self.layer.backward(dinp, dw, db, dout, inp, &params[self.w.clone()]);
+        self.layer
+            .backward(dinp, dw, db, dout, inp, &params[self.w.clone()]);
     }
 }
 
@@ -81,15 +90,39 @@ pub struct LnParams {
 
 impl LnParams {
     /// Forward using parameters from `params`.
-    pub fn forward<T: Scalar>(&self, params: &[T], out: &mut [T], mean: &mut [T], rstd: &mut [T], inp: &[T]) {
-        self.layer.forward(out, mean, rstd, inp, &params[self.w.clone()], &params[self.b.clone()]);
+    pub fn forward<T: Scalar>(
+        &self,
+        params: &[T],
+        out: &mut [T],
+        mean: &mut [T],
+        rstd: &mut [T],
+        inp: &[T],
+    ) {
+        self.layer.forward(
+            out,
+            mean,
+            rstd,
+            inp,
+            &params[self.w.clone()],
+            &params[self.b.clone()],
+        );
     }
 
     /// Backward: `dinp +=`, parameter gradients accumulated into `grads`.
     #[allow(clippy::too_many_arguments)]
-    pub fn backward<T: Scalar>(&self, params: &[T], grads: &mut [T], dinp: &mut [T], dout: &[T], inp: &[T], mean: &[T], rstd: &[T]) {
+    pub fn backward<T: Scalar>(
+        &self,
+        params: &[T],
+        grads: &mut [T],
+        dinp: &mut [T],
+        dout: &[T],
+        inp: &[T],
+        mean: &[T],
+        rstd: &[T],
+    ) {
         let (dw, db) = grads[self.w.start..self.b.end].split_at_mut(self.w.len());
-        self.layer.backward(dinp, dw, db, dout, inp, &params[self.w.clone()], mean, rstd);
+        self.layer
+            .backward(dinp, dw, db, dout, inp, &params[self.w.clone()], mean, rstd);
     }
 }
 
@@ -168,28 +201,55 @@ impl Builder {
         let n: usize = shape.iter().product();
         let range = self.len..self.len + n;
         self.len += n;
-        self.tensors.push(TensorSpec { name, shape, range: range.clone(), init });
+        self.tensors.push(TensorSpec {
+            name,
+            shape,
+            range: range.clone(),
+            init,
+        });
         range
     }
 
     fn linear(&mut self, name: &str, inp: usize, out: usize, gpt2: bool) -> LinearParams {
-        let (wi, bi) = if gpt2 { (Init::Gpt2Normal, Init::Zeros) } else { (Init::PytorchLinear { fan_in: inp }, Init::PytorchLinear { fan_in: inp }) };
+        let (wi, bi) = if gpt2 {
+            (Init::Gpt2Normal, Init::Zeros)
+        } else {
+            (
+                Init::PytorchLinear { fan_in: inp },
+                Init::PytorchLinear { fan_in: inp },
+            )
+        };
         let w = self.add(format!("{name}.weight"), vec![out, inp], wi);
         let b = self.add(format!("{name}.bias"), vec![out], bi);
-        LinearParams { layer: Linear::new(inp, out), w, b }
+        LinearParams {
+            layer: Linear::new(inp, out),
+            w,
+            b,
+        }
     }
 
     fn ln(&mut self, name: &str, dim: usize) -> LnParams {
         let w = self.add(format!("{name}.weight"), vec![dim], Init::Ones);
         let b = self.add(format!("{name}.bias"), vec![dim], Init::Zeros);
-        LnParams { layer: LayerNorm::new(dim), w, b }
+        LnParams {
+            layer: LayerNorm::new(dim),
+            w,
+            b,
+        }
     }
 
     fn token_embed(&mut self, prefix: &str, cfg: &ModelConfig) -> TokenEmbedParams {
         let h = cfg.hidden;
-        let table = self.add(format!("{prefix}embed_timestep.weight"), vec![cfg.max_ep_len, h], Init::StandardNormal);
+        let table = self.add(
+            format!("{prefix}embed_timestep.weight"),
+            vec![cfg.max_ep_len, h],
+            Init::StandardNormal,
+        );
         TokenEmbedParams {
-            timestep: EmbeddingParams { layer: Embedding::new(cfg.max_ep_len, h), table },
+            timestep: EmbeddingParams {
+                layer: Embedding::new(cfg.max_ep_len, h),
+                table,
+            },
             ret: self.linear(&format!("{prefix}embed_return"), 1, h, false),
             state: self.linear(&format!("{prefix}embed_state"), cfg.state_dim, h, false),
             action: self.linear(&format!("{prefix}embed_action"), cfg.act_dim, h, false),
@@ -201,13 +261,23 @@ impl ParamIndex {
     /// Layout for `cfg`; names follow kzl DT / HF GPT-2 (`blocks.{l}.attn.qkv.weight`, …).
     pub fn new(cfg: &ModelConfig) -> Self {
         let h = cfg.hidden;
-        let mut b = Builder { tensors: Vec::new(), len: 0 };
+        let mut b = Builder {
+            tensors: Vec::new(),
+            len: 0,
+        };
         let embed = b.token_embed("", cfg);
         let embed_ln = b.ln("embed_ln", h);
-        let embed_task = cfg.prompt.uses_task_param().then(|| b.linear("embed_task", cfg.task_dim, h, false));
+        let embed_task = cfg
+            .prompt
+            .uses_task_param()
+            .then(|| b.linear("embed_task", cfg.task_dim, h, false));
         let n = cfg.prompt.learned_tokens();
-        let prompt_z = (n > 0).then(|| ["return", "state", "action"].map(|t| b.add(format!("prompt_z.{t}"), vec![n, h], Init::UniformHalf)));
-        let prompt_embed = matches!(cfg.prompt, PromptKind::TrajectoryDt { .. }).then(|| b.token_embed("prompt_", cfg));
+        let prompt_z = (n > 0).then(|| {
+            ["return", "state", "action"]
+                .map(|t| b.add(format!("prompt_z.{t}"), vec![n, h], Init::UniformHalf))
+        });
+        let prompt_embed = matches!(cfg.prompt, PromptKind::TrajectoryDt { .. })
+            .then(|| b.token_embed("prompt_", cfg));
         let blocks = (0..cfg.layers)
             .map(|l| BlockParams {
                 ln_1: b.ln(&format!("blocks.{l}.ln_1"), h),
@@ -220,7 +290,18 @@ impl ParamIndex {
             .collect();
         let ln_f = b.ln("ln_f", h);
         let predict_action = b.linear("predict_action", h, cfg.act_dim, false);
-        Self { tensors: b.tensors, len: b.len, embed, embed_ln, embed_task, prompt_z, prompt_embed, blocks, ln_f, predict_action }
+        Self {
+            tensors: b.tensors,
+            len: b.len,
+            embed,
+            embed_ln,
+            embed_task,
+            prompt_z,
+            prompt_embed,
+            blocks,
+            ln_f,
+            predict_action,
+        }
     }
 
     /// Fresh parameters drawn with each tensor's [`Init`], in buffer order from one RNG.

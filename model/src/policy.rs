@@ -48,8 +48,17 @@ impl Policy {
     }
 
     /// Policy from parts.
-    pub fn new(model: DecisionTransformer<f32>, stats: StateStats, train_config: TrainConfig) -> Self {
-        Self { model, stats, train_config, ws: None }
+    pub fn new(
+        model: DecisionTransformer<f32>,
+        stats: StateStats,
+        train_config: TrainConfig,
+    ) -> Self {
+        Self {
+            model,
+            stats,
+            train_config,
+            ws: None,
+        }
     }
 
     /// Left-pads every context to `K` (states and actions 0, RTG 0, timestep 0, mask 0 — kzl
@@ -67,13 +76,21 @@ impl Policy {
             rtg: vec![0.0; rows * k],
             timesteps: vec![0; rows * k],
             mask: vec![0.0; rows * k],
-            task: if use_task { vec![0.0; rows * c] } else { Vec::new() },
+            task: if use_task {
+                vec![0.0; rows * c]
+            } else {
+                Vec::new()
+            },
             prompt: None,
         };
         let mut prompts = Vec::new();
         for (r, ctx) in contexts.iter().enumerate() {
             let n_all = ctx.rtg.len();
-            let shape = |what: &str, expected: usize, got: usize| ModelError::Shape { what: format!("context {r}: {what}"), expected, got };
+            let shape = |what: &str, expected: usize, got: usize| ModelError::Shape {
+                what: format!("context {r}: {what}"),
+                expected,
+                got,
+            };
             if ctx.states.len() != n_all * s {
                 return Err(shape("states", n_all * s, ctx.states.len()));
             }
@@ -87,8 +104,12 @@ impl Policy {
             let (first, pad) = (n_all - n, k - n);
             for i in 0..n {
                 let (src, dst) = (first + i, r * k + pad + i);
-                self.stats.normalize(&ctx.states[src * s..(src + 1) * s], &mut b.states[dst * s..(dst + 1) * s]);
-                b.actions[dst * a..(dst + 1) * a].copy_from_slice(&ctx.actions[src * a..(src + 1) * a]);
+                self.stats.normalize(
+                    &ctx.states[src * s..(src + 1) * s],
+                    &mut b.states[dst * s..(dst + 1) * s],
+                );
+                b.actions[dst * a..(dst + 1) * a]
+                    .copy_from_slice(&ctx.actions[src * a..(src + 1) * a]);
                 b.rtg[dst] = ctx.rtg[src] / self.train_config.rtg_scale;
                 b.timesteps[dst] = ctx.timesteps[src].min(cfg.max_ep_len - 1);
                 b.mask[dst] = 1.0;
@@ -100,7 +121,9 @@ impl Policy {
                 b.task[r * c..(r + 1) * c].copy_from_slice(ctx.task);
             }
             if cfg.prompt.prompt_steps() > 0 {
-                let p = ctx.prompt.ok_or_else(|| shape("trajectory prompt steps", cfg.prompt.prompt_steps(), 0))?;
+                let p = ctx.prompt.ok_or_else(|| {
+                    shape("trajectory prompt steps", cfg.prompt.prompt_steps(), 0)
+                })?;
                 prompts.push(p.clone());
             }
         }
@@ -113,7 +136,13 @@ impl Policy {
         };
         let ws = self.ws.insert(ws);
         self.model.forward(ws, &b, Mode::Eval)?;
-        let out = (0..rows).flat_map(|r| ws.preds[((r + 1) * k - 1) * a..(r + 1) * k * a].iter().copied()).collect();
+        let out = (0..rows)
+            .flat_map(|r| {
+                ws.preds[((r + 1) * k - 1) * a..(r + 1) * k * a]
+                    .iter()
+                    .copied()
+            })
+            .collect();
         Ok(out)
     }
 }

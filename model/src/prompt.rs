@@ -28,7 +28,12 @@ pub enum PromptToken {
 /// `[z_R.., z_s.., z_a..]` (grouped by type, not interleaved — author's code). Empty otherwise.
 pub fn prompt_tokens(kind: &PromptKind) -> Vec<PromptToken> {
     let group = |with_c: bool, n: usize| {
-        (0..3).flat_map(move |kind| with_c.then_some(PromptToken::Task).into_iter().chain((0..n).map(move |i| PromptToken::Z { kind, i })))
+        (0..3).flat_map(move |kind| {
+            with_c
+                .then_some(PromptToken::Task)
+                .into_iter()
+                .chain((0..n).map(move |i| PromptToken::Z { kind, i }))
+        })
     };
     match *kind {
         PromptKind::TaskDt => group(true, 0).collect(),
@@ -39,7 +44,12 @@ pub fn prompt_tokens(kind: &PromptKind) -> Vec<PromptToken> {
 }
 
 fn prompt_inputs<T: Scalar>(batch: &Batch<T>) -> Option<StepInputs<'_, T>> {
-    batch.prompt.as_ref().map(|p| StepInputs { rtg: &p.rtg, states: &p.states, actions: &p.actions, timesteps: &p.timesteps })
+    batch.prompt.as_ref().map(|p| StepInputs {
+        rtg: &p.rtg,
+        states: &p.states,
+        actions: &p.actions,
+        timesteps: &p.timesteps,
+    })
 }
 
 /// Writes the prompt tokens of every row into the first `P` tokens of `x` (`[rows·T × H]`).
@@ -79,6 +89,7 @@ pub fn prompt_forward<T: Scalar>(
 
 /// Backward of [`prompt_forward`] from `dx` (gradient of the sequence after the prompt was
 /// written, before dropout). `task_emb` and `prompt_emb` are reused as gradient scratch.
+#[allow(clippy::too_many_arguments)]
 pub fn prompt_backward<T: Scalar>(
     cfg: &ModelConfig,
     idx: &ParamIndex,
@@ -125,8 +136,24 @@ mod tests {
         use PromptToken::{Task as C, Z};
         let got = prompt_tokens(&PromptKind::TaskLearnedDt { tokens: 2 });
         let z = |kind, i| Z { kind, i };
-        assert_eq!(got, vec![C, z(0, 0), z(0, 1), C, z(1, 0), z(1, 1), C, z(2, 0), z(2, 1)]);
+        assert_eq!(
+            got,
+            vec![
+                C,
+                z(0, 0),
+                z(0, 1),
+                C,
+                z(1, 0),
+                z(1, 1),
+                C,
+                z(2, 0),
+                z(2, 1)
+            ]
+        );
         assert_eq!(prompt_tokens(&PromptKind::TaskDt), vec![C, C, C]);
-        assert_eq!(prompt_tokens(&PromptKind::PureLearnedDt { tokens: 1 }), vec![z(0, 0), z(1, 0), z(2, 0)]);
+        assert_eq!(
+            prompt_tokens(&PromptKind::PureLearnedDt { tokens: 1 }),
+            vec![z(0, 0), z(1, 0), z(2, 0)]
+        );
     }
 }

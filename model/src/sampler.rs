@@ -38,7 +38,14 @@ struct SegmentOut<'a> {
 
 /// Writes steps `start..start+n` of `tr` (with precomputed returns-to-go `rtg`) right-aligned in
 /// `out` (whose length is the padded length), padding on the left as kzl `get_batch`.
-fn write_segment(out: SegmentOut<'_>, tr: &Trajectory, rtg: &[f32], start: usize, n: usize, spec: &SegmentSpec<'_>) {
+fn write_segment(
+    out: SegmentOut<'_>,
+    tr: &Trajectory,
+    rtg: &[f32],
+    start: usize,
+    n: usize,
+    spec: &SegmentSpec<'_>,
+) {
     let len = out.mask.len();
     let (s, a) = (spec.stats.mean.len(), tr.actions.len() / tr.len().max(1));
     let pad = len - n;
@@ -53,7 +60,8 @@ fn write_segment(out: SegmentOut<'_>, tr: &Trajectory, rtg: &[f32], start: usize
             out.mask[i] = 0.0;
         } else {
             let t = start + i - pad;
-            spec.stats.normalize(&tr.observations[t * s..(t + 1) * s], st);
+            spec.stats
+                .normalize(&tr.observations[t * s..(t + 1) * s], st);
             out.actions[i * a..(i + 1) * a].copy_from_slice(&tr.actions[t * a..(t + 1) * a]);
             out.rtg[i] = rtg[t] / spec.rtg_scale;
             out.timesteps[i] = t.min(spec.max_ep_len - 1);
@@ -65,12 +73,32 @@ fn write_segment(out: SegmentOut<'_>, tr: &Trajectory, rtg: &[f32], start: usize
 /// A Prompt-DT prompt for one row: `episodes × steps` steps, normalised and scaled, each episode
 /// cropped from the end of a uniformly chosen prompt trajectory (prompt-dt `get_prompt`:
 /// `si = max(0, len − steps − 1)`, i.e. the final step is not included).
-pub fn sample_trajectory_prompt(task: &TaskData, episodes: usize, steps: usize, spec: &SegmentSpec<'_>, rng: &mut impl Rng) -> Result<PromptBatch<f32>> {
+pub fn sample_trajectory_prompt(
+    task: &TaskData,
+    episodes: usize,
+    steps: usize,
+    spec: &SegmentSpec<'_>,
+    rng: &mut impl Rng,
+) -> Result<PromptBatch<f32>> {
     if task.prompts.is_empty() {
-        return Err(ModelError::NoData(format!("task {} has no prompt trajectories (trajectory-dt needs them)", task.index)));
+        return Err(ModelError::NoData(format!(
+            "task {} has no prompt trajectories (trajectory-dt needs them)",
+            task.index
+        )));
     }
-    let (s, a, tp) = (spec.stats.mean.len(), task.prompts[0].actions.len() / task.prompts[0].len().max(1), episodes * steps);
-    let mut p = PromptBatch { steps: tp, states: vec![0.0; tp * s], actions: vec![0.0; tp * a], rtg: vec![0.0; tp], timesteps: vec![0; tp], mask: vec![0.0; tp] };
+    let (s, a, tp) = (
+        spec.stats.mean.len(),
+        task.prompts[0].actions.len() / task.prompts[0].len().max(1),
+        episodes * steps,
+    );
+    let mut p = PromptBatch {
+        steps: tp,
+        states: vec![0.0; tp * s],
+        actions: vec![0.0; tp * a],
+        rtg: vec![0.0; tp],
+        timesteps: vec![0; tp],
+        mask: vec![0.0; tp],
+    };
     for e in 0..episodes {
         let tr = &task.prompts[rng.random_range(0..task.prompts.len())];
         let start = tr.len().saturating_sub(steps + 1);
@@ -100,23 +128,48 @@ pub struct BatchSampler<'a> {
 
 impl<'a> BatchSampler<'a> {
     /// Sampler over `tasks`; fails if a task has no non-empty trajectory.
-    pub fn new(tasks: &'a [TaskData], cfg: &ModelConfig, spec: SegmentSpec<'a>, batch_per_task: usize) -> Result<Self> {
+    pub fn new(
+        tasks: &'a [TaskData],
+        cfg: &ModelConfig,
+        spec: SegmentSpec<'a>,
+        batch_per_task: usize,
+    ) -> Result<Self> {
         if tasks.is_empty() {
             return Err(ModelError::NoData("no training tasks".into()));
         }
         let mut cum_len = Vec::new();
         for t in tasks {
             let mut acc = 0;
-            cum_len.push(t.trajectories.iter().map(|tr| {
-                acc += tr.len();
-                acc
-            }).collect::<Vec<_>>());
+            cum_len.push(
+                t.trajectories
+                    .iter()
+                    .map(|tr| {
+                        acc += tr.len();
+                        acc
+                    })
+                    .collect::<Vec<_>>(),
+            );
             if acc == 0 {
                 return Err(ModelError::NoData(format!("task {} has no steps", t.index)));
             }
         }
-        let rtg = tasks.iter().map(|t| t.trajectories.iter().map(Trajectory::returns_to_go).collect()).collect();
-        Ok(Self { tasks, rtg, cum_len, cfg: cfg.clone(), spec, batch_per_task })
+        let rtg = tasks
+            .iter()
+            .map(|t| {
+                t.trajectories
+                    .iter()
+                    .map(Trajectory::returns_to_go)
+                    .collect()
+            })
+            .collect();
+        Ok(Self {
+            tasks,
+            rtg,
+            cum_len,
+            cfg: cfg.clone(),
+            spec,
+            batch_per_task,
+        })
     }
 
     /// Rows per batch: `batch_per_task × tasks` (16 × 35 = 560 in the paper).
@@ -131,7 +184,12 @@ impl<'a> BatchSampler<'a> {
         seed_bytes[8..16].copy_from_slice(&step.to_le_bytes());
         seed_bytes[16..24].copy_from_slice(b"sampler\0");
         let mut rng = ChaCha8Rng::from_seed(seed_bytes);
-        let (k, s, a, c) = (self.cfg.context, self.cfg.state_dim, self.cfg.act_dim, self.cfg.task_dim);
+        let (k, s, a, c) = (
+            self.cfg.context,
+            self.cfg.state_dim,
+            self.cfg.act_dim,
+            self.cfg.task_dim,
+        );
         let rows = self.rows();
         let use_task = self.cfg.prompt.uses_task_param();
         let mut b = Batch {
@@ -141,7 +199,11 @@ impl<'a> BatchSampler<'a> {
             rtg: vec![0.0; rows * k],
             timesteps: vec![0; rows * k],
             mask: vec![0.0; rows * k],
-            task: if use_task { vec![0.0; rows * c] } else { Vec::new() },
+            task: if use_task {
+                vec![0.0; rows * c]
+            } else {
+                Vec::new()
+            },
             prompt: None,
         };
         let mut prompts = Vec::new();
@@ -166,8 +228,11 @@ impl<'a> BatchSampler<'a> {
                 if use_task {
                     b.task[r * c..(r + 1) * c].copy_from_slice(&task.param);
                 }
-                if let crate::config::PromptKind::TrajectoryDt { episodes, steps } = self.cfg.prompt {
-                    prompts.push(sample_trajectory_prompt(task, episodes, steps, &self.spec, &mut rng)?);
+                if let crate::config::PromptKind::TrajectoryDt { episodes, steps } = self.cfg.prompt
+                {
+                    prompts.push(sample_trajectory_prompt(
+                        task, episodes, steps, &self.spec, &mut rng,
+                    )?);
                 }
             }
         }
@@ -181,7 +246,14 @@ impl<'a> BatchSampler<'a> {
 /// Stacks per-row prompts into one `[rows × Tp …]` prompt batch.
 pub fn concat_prompts(rows: Vec<PromptBatch<f32>>) -> PromptBatch<f32> {
     let steps = rows.first().map_or(0, |p| p.steps);
-    let mut out = PromptBatch { steps, states: Vec::new(), actions: Vec::new(), rtg: Vec::new(), timesteps: Vec::new(), mask: Vec::new() };
+    let mut out = PromptBatch {
+        steps,
+        states: Vec::new(),
+        actions: Vec::new(),
+        rtg: Vec::new(),
+        timesteps: Vec::new(),
+        mask: Vec::new(),
+    };
     for p in rows {
         out.states.extend(p.states);
         out.actions.extend(p.actions);
@@ -202,22 +274,39 @@ mod tests {
             actions: (0..len).map(|t| t as f32 * 0.01).collect(),
             rewards: vec![1.0; len],
         };
-        TaskData { index: 3, param: vec![0.5], trajectories: vec![tr.clone()], prompts: vec![tr] }
+        TaskData {
+            index: 3,
+            param: vec![0.5],
+            trajectories: vec![tr.clone()],
+            prompts: vec![tr],
+        }
     }
 
     #[test]
     fn segments_are_left_padded_like_kzl_get_batch() {
         let tasks = vec![task(5)];
-        let stats = StateStats { mean: vec![1.0], std: vec![2.0] };
-        let cfg = ModelConfig::new(1, 1, 1).context(4).prompt(crate::config::PromptKind::TaskDt);
-        let spec = SegmentSpec { stats: &stats, rtg_scale: 10.0, max_ep_len: 3 };
+        let stats = StateStats {
+            mean: vec![1.0],
+            std: vec![2.0],
+        };
+        let cfg = ModelConfig::new(1, 1, 1)
+            .context(4)
+            .prompt(crate::config::PromptKind::TaskDt);
+        let spec = SegmentSpec {
+            stats: &stats,
+            rtg_scale: 10.0,
+            max_ep_len: 3,
+        };
         let sampler = BatchSampler::new(&tasks, &cfg, spec, 64).unwrap();
         let b = sampler.sample(1, 0).unwrap();
         let mut saw_pad = false;
         for r in 0..64 {
             let m = &b.mask[r * 4..(r + 1) * 4];
             let n = m.iter().filter(|&&v| v > 0.0).count();
-            assert!(m[..4 - n].iter().all(|&v| v == 0.0), "padding is on the left");
+            assert!(
+                m[..4 - n].iter().all(|&v| v == 0.0),
+                "padding is on the left"
+            );
             for i in 0..4 - n {
                 saw_pad = true;
                 assert_eq!(b.states[r * 4 + i], -0.5, "pad state = (0 − mean)/std");
@@ -226,22 +315,42 @@ mod tests {
             let start = (b.states[r * 4 + 4 - n] * 2.0 + 1.0).round() as usize;
             for i in 4 - n..4 {
                 let t = start + i - (4 - n);
-                assert_eq!(b.rtg[r * 4 + i], (5 - t) as f32 / 10.0, "rtg = suffix sum / scale");
-                assert_eq!(b.timesteps[r * 4 + i], t.min(2), "timesteps clipped to max_ep_len − 1");
+                assert_eq!(
+                    b.rtg[r * 4 + i],
+                    (5 - t) as f32 / 10.0,
+                    "rtg = suffix sum / scale"
+                );
+                assert_eq!(
+                    b.timesteps[r * 4 + i],
+                    t.min(2),
+                    "timesteps clipped to max_ep_len − 1"
+                );
             }
             assert_eq!(b.task[r], 0.5);
         }
         assert!(saw_pad);
-        assert_eq!(b, sampler.sample(1, 0).unwrap(), "deterministic in (seed, step)");
+        assert_eq!(
+            b,
+            sampler.sample(1, 0).unwrap(),
+            "deterministic in (seed, step)"
+        );
         assert_ne!(b, sampler.sample(1, 1).unwrap());
     }
 
     #[test]
     fn trajectory_prompt_is_cropped_from_the_end() {
         let t = task(10);
-        let stats = StateStats { mean: vec![0.0], std: vec![1.0] };
-        let spec = SegmentSpec { stats: &stats, rtg_scale: 1.0, max_ep_len: 1000 };
-        let p = sample_trajectory_prompt(&t, 1, 5, &spec, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+        let stats = StateStats {
+            mean: vec![0.0],
+            std: vec![1.0],
+        };
+        let spec = SegmentSpec {
+            stats: &stats,
+            rtg_scale: 1.0,
+            max_ep_len: 1000,
+        };
+        let p =
+            sample_trajectory_prompt(&t, 1, 5, &spec, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
         assert_eq!(p.timesteps, vec![4, 5, 6, 7, 8]);
         assert_eq!(p.rtg, vec![6.0, 5.0, 4.0, 3.0, 2.0]);
         assert_eq!(p.mask, vec![1.0; 5]);

@@ -19,7 +19,12 @@ pub struct StepInputs<'a, T> {
 }
 
 /// Forward: `emb[0|1|2] = embed_{return|state|action}(x) + timestep[t]`, each `[n × H]`.
-pub fn embed_steps<T: Scalar>(p: &TokenEmbedParams, params: &[T], emb: &mut [Vec<T>; 3], x: &StepInputs<'_, T>) {
+pub fn embed_steps<T: Scalar>(
+    p: &TokenEmbedParams,
+    params: &[T],
+    emb: &mut [Vec<T>; 3],
+    x: &StepInputs<'_, T>,
+) {
     let table = &params[p.timestep.table.clone()];
     let [er, es, ea] = emb;
     p.ret.forward(params, er, x.rtg);
@@ -31,9 +36,17 @@ pub fn embed_steps<T: Scalar>(p: &TokenEmbedParams, params: &[T], emb: &mut [Vec
 }
 
 /// Backward of [`embed_steps`] given `demb` (the gradients of the three outputs).
-pub fn embed_steps_backward<T: Scalar>(p: &TokenEmbedParams, params: &[T], grads: &mut [T], demb: &[Vec<T>; 3], x: &StepInputs<'_, T>) {
+pub fn embed_steps_backward<T: Scalar>(
+    p: &TokenEmbedParams,
+    params: &[T],
+    grads: &mut [T],
+    demb: &[Vec<T>; 3],
+    x: &StepInputs<'_, T>,
+) {
     for d in demb {
-        p.timestep.layer.backward(&mut grads[p.timestep.table.clone()], d, x.timesteps);
+        p.timestep
+            .layer
+            .backward(&mut grads[p.timestep.table.clone()], d, x.timesteps);
     }
     p.ret.backward(params, grads, None, &demb[0], x.rtg);
     p.state.backward(params, grads, None, &demb[1], x.states);
@@ -50,28 +63,48 @@ fn token(r: usize, s: usize, j: usize, steps: usize, row_tokens: usize) -> usize
 
 /// Writes `emb` (`[rows·steps × H]` each) interleaved (R, s, a) into the first `3·steps`
 /// tokens of each `row_tokens`-token row of `dst`.
-pub fn interleave<T: Scalar>(dst: &mut [T], emb: &[Vec<T>; 3], steps: usize, row_tokens: usize, h: usize) {
-    dst.par_chunks_mut(row_tokens * h).enumerate().for_each(|(r, row)| {
-        for s in 0..steps {
-            for (j, e) in emb.iter().enumerate() {
-                let t = token(0, s, j, steps, row_tokens);
-                let i = r * steps + s;
-                row[t * h..(t + 1) * h].copy_from_slice(&e[i * h..(i + 1) * h]);
+pub fn interleave<T: Scalar>(
+    dst: &mut [T],
+    emb: &[Vec<T>; 3],
+    steps: usize,
+    row_tokens: usize,
+    h: usize,
+) {
+    dst.par_chunks_mut(row_tokens * h)
+        .enumerate()
+        .for_each(|(r, row)| {
+            for s in 0..steps {
+                for (j, e) in emb.iter().enumerate() {
+                    let t = token(0, s, j, steps, row_tokens);
+                    let i = r * steps + s;
+                    row[t * h..(t + 1) * h].copy_from_slice(&e[i * h..(i + 1) * h]);
+                }
             }
-        }
-    });
+        });
 }
 
 /// Inverse of [`interleave`]: copies the token gradients back into `emb` (overwritten).
-pub fn deinterleave<T: Scalar>(emb: &mut [Vec<T>; 3], src: &[T], steps: usize, row_tokens: usize, h: usize) {
-    let rows = if steps == 0 { 0 } else { emb[0].len() / (steps * h) };
+pub fn deinterleave<T: Scalar>(
+    emb: &mut [Vec<T>; 3],
+    src: &[T],
+    steps: usize,
+    row_tokens: usize,
+    h: usize,
+) {
+    let rows = if steps == 0 {
+        0
+    } else {
+        emb[0].len() / (steps * h)
+    };
     for (j, e) in emb.iter_mut().enumerate() {
-        e.par_chunks_mut(steps * h).enumerate().for_each(|(r, out)| {
-            for s in 0..steps {
-                let t = token(r, s, j, steps, row_tokens);
-                out[s * h..(s + 1) * h].copy_from_slice(&src[t * h..(t + 1) * h]);
-            }
-        });
+        e.par_chunks_mut(steps * h)
+            .enumerate()
+            .for_each(|(r, out)| {
+                for s in 0..steps {
+                    let t = token(r, s, j, steps, row_tokens);
+                    out[s * h..(s + 1) * h].copy_from_slice(&src[t * h..(t + 1) * h]);
+                }
+            });
     }
     debug_assert!(rows * row_tokens * h <= src.len());
 }

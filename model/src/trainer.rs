@@ -48,7 +48,16 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// Defaults for `model`.
     pub fn new(model: ModelConfig) -> Self {
-        Self { model, seed: 1, iterations: 6000, steps_per_iter: 10, batch_per_task: 16, optim: AdamWConfig::default(), rtg_scale: 500.0, checkpoint_every: 100 }
+        Self {
+            model,
+            seed: 1,
+            iterations: 6000,
+            steps_per_iter: 10,
+            batch_per_task: 16,
+            optim: AdamWConfig::default(),
+            rtg_scale: 500.0,
+            checkpoint_every: 100,
+        }
     }
     /// Sets the seed.
     pub fn seed(mut self, v: u64) -> Self {
@@ -110,8 +119,18 @@ fn run_file(dir: &Path, name: &str) -> PathBuf {
 }
 
 /// Checks that the data's dimensions match `cfg` (for a fresh run or a loaded checkpoint).
-fn check_data(path: &Path, cfg: &ModelConfig, tasks: &[TaskData], stats: &StateStats) -> Result<()> {
-    let mismatch = |field: &str, a: usize, b: usize| ModelError::Mismatch { path: path.to_path_buf(), field: field.into(), checkpoint: a.to_string(), other: b.to_string() };
+fn check_data(
+    path: &Path,
+    cfg: &ModelConfig,
+    tasks: &[TaskData],
+    stats: &StateStats,
+) -> Result<()> {
+    let mismatch = |field: &str, a: usize, b: usize| ModelError::Mismatch {
+        path: path.to_path_buf(),
+        field: field.into(),
+        checkpoint: a.to_string(),
+        other: b.to_string(),
+    };
     if stats.mean.len() != cfg.state_dim {
         return Err(mismatch("state_dim", cfg.state_dim, stats.mean.len()));
     }
@@ -121,10 +140,18 @@ fn check_data(path: &Path, cfg: &ModelConfig, tasks: &[TaskData], stats: &StateS
         }
         for tr in t.trajectories.iter().chain(&t.prompts) {
             if tr.observations.len() != tr.len() * cfg.state_dim {
-                return Err(mismatch("state_dim", cfg.state_dim, tr.observations.len() / tr.len().max(1)));
+                return Err(mismatch(
+                    "state_dim",
+                    cfg.state_dim,
+                    tr.observations.len() / tr.len().max(1),
+                ));
             }
             if tr.actions.len() != tr.len() * cfg.act_dim {
-                return Err(mismatch("act_dim", cfg.act_dim, tr.actions.len() / tr.len().max(1)));
+                return Err(mismatch(
+                    "act_dim",
+                    cfg.act_dim,
+                    tr.actions.len() / tr.len().max(1),
+                ));
             }
         }
     }
@@ -135,11 +162,22 @@ fn check_data(path: &Path, cfg: &ModelConfig, tasks: &[TaskData], stats: &StateS
 const RESUMABLE: [&str; 2] = ["iterations", "checkpoint_every"];
 
 fn check_resume(path: &Path, old: &TrainConfig, new: &TrainConfig) -> Result<()> {
-    let (a, b) = (serde_json::to_value(old).expect("serialisable"), serde_json::to_value(new).expect("serialisable"));
-    let (a, b) = (a.as_object().expect("struct"), b.as_object().expect("struct"));
+    let (a, b) = (
+        serde_json::to_value(old).expect("serialisable"),
+        serde_json::to_value(new).expect("serialisable"),
+    );
+    let (a, b) = (
+        a.as_object().expect("struct"),
+        b.as_object().expect("struct"),
+    );
     for (k, v) in a {
         if !RESUMABLE.contains(&k.as_str()) && b.get(k) != Some(v) {
-            return Err(ModelError::Mismatch { path: path.to_path_buf(), field: k.clone(), checkpoint: v.to_string(), other: b.get(k).map_or("none".into(), |x| x.to_string()) });
+            return Err(ModelError::Mismatch {
+                path: path.to_path_buf(),
+                field: k.clone(),
+                checkpoint: v.to_string(),
+                other: b.get(k).map_or("none".into(), |x| x.to_string()),
+            });
         }
     }
     Ok(())
@@ -148,14 +186,23 @@ fn check_resume(path: &Path, old: &TrainConfig, new: &TrainConfig) -> Result<()>
 /// Trains in `run_dir` on `tasks` (the training tasks, in a fixed order) normalised by `stats`,
 /// resuming from `run_dir/checkpoint.safetensors` if present. `progress` is called after every
 /// iteration. Returns the final checkpoint contents.
-pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &StateStats, mut progress: impl FnMut(&IterMetrics)) -> Result<Checkpoint> {
+pub fn train(
+    config: &TrainConfig,
+    run_dir: &Path,
+    tasks: &[TaskData],
+    stats: &StateStats,
+    mut progress: impl FnMut(&IterMetrics),
+) -> Result<Checkpoint> {
     config.model.validate()?;
     std::fs::create_dir_all(run_dir).map_err(|e| ModelError::io(run_dir, e))?;
     let ckpt_path = run_file(run_dir, "checkpoint.safetensors");
     let metrics_path = run_file(run_dir, "metrics.jsonl");
     let config_path = run_file(run_dir, "config.toml");
     if !config_path.exists() {
-        let text = toml::to_string(config).map_err(|e| ModelError::Checkpoint { path: config_path.clone(), reason: e.to_string() })?;
+        let text = toml::to_string(config).map_err(|e| ModelError::Checkpoint {
+            path: config_path.clone(),
+            reason: e.to_string(),
+        })?;
         std::fs::write(&config_path, text).map_err(|e| ModelError::io(&config_path, e))?;
     }
     let mut state = if ckpt_path.exists() {
@@ -163,17 +210,31 @@ pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &S
         check_resume(&ckpt_path, &ck.train_config, config)?;
         check_data(&ckpt_path, &ck.model.config, tasks, stats)?;
         truncate_metrics(&metrics_path, ck.iteration)?;
-        Checkpoint { train_config: config.clone(), ..ck }
+        Checkpoint {
+            train_config: config.clone(),
+            ..ck
+        }
     } else {
         check_data(&config_path, &config.model, tasks, stats)?;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let model = DecisionTransformer::<f32>::new(config.model.clone(), &mut rng)?;
         let optimizer = AdamW::new(model.params.len());
         std::fs::write(&metrics_path, "").map_err(|e| ModelError::io(&metrics_path, e))?;
-        Checkpoint { model, optimizer, stats: stats.clone(), train_config: config.clone(), iteration: 0, step: 0 }
+        Checkpoint {
+            model,
+            optimizer,
+            stats: stats.clone(),
+            train_config: config.clone(),
+            iteration: 0,
+            step: 0,
+        }
     };
     let stats_owned = state.stats.clone();
-    let spec = SegmentSpec { stats: &stats_owned, rtg_scale: config.rtg_scale, max_ep_len: config.model.max_ep_len };
+    let spec = SegmentSpec {
+        stats: &stats_owned,
+        rtg_scale: config.rtg_scale,
+        max_ep_len: config.model.max_ep_len,
+    };
     let sampler = BatchSampler::new(tasks, &config.model, spec, config.batch_per_task)?;
     let mut ws = Workspace::<f32>::new(&config.model, sampler.rows());
     let mut grads = vec![0.0f32; state.model.params.len()];
@@ -184,7 +245,10 @@ pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &S
         for _ in 0..config.steps_per_iter {
             let step = state.step;
             let batch = sampler.sample(config.seed, step)?;
-            let mode = Mode::Train { seed: config.seed, step };
+            let mode = Mode::Train {
+                seed: config.seed,
+                step,
+            };
             state.model.forward(&mut ws, &batch, mode)?;
             let loss = state.model.loss(&mut ws, &batch);
             if !loss.is_finite() {
@@ -194,10 +258,15 @@ pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &S
             state.model.backward(&mut ws, &batch, &mut grads, mode);
             let norm = clip_grad_norm(&mut grads, config.optim.grad_clip);
             if !norm.is_finite() {
-                return Err(ModelError::NonFinite { what: "gradient", step });
+                return Err(ModelError::NonFinite {
+                    what: "gradient",
+                    step,
+                });
             }
             lr = config.optim.lr_at(step);
-            state.optimizer.step(&config.optim, &mut state.model.params, &grads, lr);
+            state
+                .optimizer
+                .step(&config.optim, &mut state.model.params, &grads, lr);
             state.step += 1;
             loss_sum += loss;
             norm_sum += norm;
@@ -214,7 +283,9 @@ pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &S
         };
         append_metrics(&metrics_path, &m)?;
         progress(&m);
-        if state.iteration % config.checkpoint_every.max(1) == 0 || state.iteration == config.iterations {
+        if state.iteration % config.checkpoint_every.max(1) == 0
+            || state.iteration == config.iterations
+        {
             state.save(&ckpt_path)?;
         }
     }
@@ -222,8 +293,17 @@ pub fn train(config: &TrainConfig, run_dir: &Path, tasks: &[TaskData], stats: &S
 }
 
 fn append_metrics(path: &Path, m: &IterMetrics) -> Result<()> {
-    let mut f = std::fs::OpenOptions::new().append(true).create(true).open(path).map_err(|e| ModelError::io(path, e))?;
-    writeln!(f, "{}", serde_json::to_string(m).expect("metrics serialise")).map_err(|e| ModelError::io(path, e))
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map_err(|e| ModelError::io(path, e))?;
+    writeln!(
+        f,
+        "{}",
+        serde_json::to_string(m).expect("metrics serialise")
+    )
+    .map_err(|e| ModelError::io(path, e))
 }
 
 /// Drops metric lines after iteration `keep` (written by a run that crashed after its last

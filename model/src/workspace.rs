@@ -106,7 +106,11 @@ impl<T: Scalar> Workspace<T> {
             tok_ln: z(rows * 3 * k * h),
             tok_mean: z(rows * 3 * k),
             tok_rstd: z(rows * 3 * k),
-            task_emb: z(if cfg.prompt.uses_task_param() { rows * h } else { 0 }),
+            task_emb: z(if cfg.prompt.uses_task_param() {
+                rows * h
+            } else {
+                0
+            }),
             prompt_emb: [z(rows * tp * h), z(rows * tp * h), z(rows * tp * h)],
             blocks: (0..cfg.layers)
                 .map(|_| BlockActs {

@@ -7,22 +7,50 @@ use common::{tiny_config, tiny_stats, tiny_tasks};
 use model::{Checkpoint, PromptKind, train};
 
 fn bits(ck: &Checkpoint) -> Vec<u32> {
-    ck.model.params.iter().chain(&ck.optimizer.m).chain(&ck.optimizer.v).map(|v| v.to_bits()).collect()
+    ck.model
+        .params
+        .iter()
+        .chain(&ck.optimizer.m)
+        .chain(&ck.optimizer.v)
+        .map(|v| v.to_bits())
+        .collect()
 }
 
 fn run_with_threads(threads: usize, prompt: PromptKind) -> Vec<u32> {
     let tasks = tiny_tasks();
     let dir = tempfile::tempdir().unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let ck = pool.install(|| train(&tiny_config(prompt), dir.path(), &tasks, &tiny_stats(&tasks), |_| {}).unwrap());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let ck = pool.install(|| {
+        train(
+            &tiny_config(prompt),
+            dir.path(),
+            &tasks,
+            &tiny_stats(&tasks),
+            |_| {},
+        )
+        .unwrap()
+    });
     bits(&ck)
 }
 
 #[test]
 fn weights_are_bit_identical_with_one_and_two_threads() {
-    for prompt in [PromptKind::TaskLearnedDt { tokens: 2 }, PromptKind::TrajectoryDt { episodes: 1, steps: 3 }] {
+    for prompt in [
+        PromptKind::TaskLearnedDt { tokens: 2 },
+        PromptKind::TrajectoryDt {
+            episodes: 1,
+            steps: 3,
+        },
+    ] {
         let one = run_with_threads(1, prompt);
-        assert_eq!(one, run_with_threads(2, prompt), "{prompt:?}: 1 vs 2 threads");
+        assert_eq!(
+            one,
+            run_with_threads(2, prompt),
+            "{prompt:?}: 1 vs 2 threads"
+        );
         assert_eq!(one, run_with_threads(1, prompt), "{prompt:?}: repeated run");
     }
 }
@@ -35,7 +63,14 @@ fn stop_and_resume_equals_uninterrupted_training() {
     let full_dir = tempfile::tempdir().unwrap();
     let full = train(&cfg, full_dir.path(), &tasks, &stats, |_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let half = train(&cfg.clone().iterations(2), dir.path(), &tasks, &stats, |_| {}).unwrap();
+    let half = train(
+        &cfg.clone().iterations(2),
+        dir.path(),
+        &tasks,
+        &stats,
+        |_| {},
+    )
+    .unwrap();
     assert_eq!(half.iteration, 2);
     let mut seen = Vec::new();
     let resumed = train(&cfg, dir.path(), &tasks, &stats, |m| seen.push(m.iter)).unwrap();
@@ -44,7 +79,22 @@ fn stop_and_resume_equals_uninterrupted_training() {
     assert_eq!(resumed.step, full.step);
     let lines = std::fs::read_to_string(dir.path().join("metrics.jsonl")).unwrap();
     let full_lines = std::fs::read_to_string(full_dir.path().join("metrics.jsonl")).unwrap();
-    let losses = |s: &str| s.lines().map(|l| serde_json::from_str::<model::IterMetrics>(l).unwrap().loss.to_bits()).collect::<Vec<_>>();
+    let losses = |s: &str| {
+        s.lines()
+            .map(|l| {
+                serde_json::from_str::<model::IterMetrics>(l)
+                    .unwrap()
+                    .loss
+                    .to_bits()
+            })
+            .collect::<Vec<_>>()
+    };
     assert_eq!(losses(&lines), losses(&full_lines));
-    assert_eq!(Checkpoint::load(&dir.path().join("checkpoint.safetensors")).unwrap().optimizer.t, 12);
+    assert_eq!(
+        Checkpoint::load(&dir.path().join("checkpoint.safetensors"))
+            .unwrap()
+            .optimizer
+            .t,
+        12
+    );
 }

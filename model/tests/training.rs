@@ -17,7 +17,10 @@ fn a_fixed_small_batch_is_fitted_to_near_zero_loss() {
         tr.rewards.truncate(6);
     }
     let stats = tiny_stats(&tasks);
-    let mut cfg = tiny_config(PromptKind::TaskLearnedDt { tokens: 1 }).iterations(100).steps_per_iter(5).checkpoint_every(1000);
+    let mut cfg = tiny_config(PromptKind::TaskLearnedDt { tokens: 1 })
+        .iterations(100)
+        .steps_per_iter(5)
+        .checkpoint_every(1000);
     cfg.model.dropout = 0.0;
     cfg.optim = cfg.optim.weight_decay(0.0).lr(3e-3).grad_clip(1.0);
     let dir = tempfile::tempdir().unwrap();
@@ -59,7 +62,11 @@ fn run_directory_has_config_metrics_and_a_loadable_checkpoint() {
     let both = policy.act(&[ctx(3), ctx(8)]).unwrap();
     assert_eq!(both.len(), 4);
     assert!(both.iter().all(|a| a.abs() < 1.0));
-    assert_eq!(policy.act(&[ctx(8)]).unwrap(), both[2..], "a context's action does not depend on the others");
+    assert_eq!(
+        policy.act(&[ctx(8)]).unwrap(),
+        both[2..],
+        "a context's action does not depend on the others"
+    );
 }
 
 #[test]
@@ -71,9 +78,23 @@ fn resuming_with_data_of_another_shape_names_the_field() {
     train(&cfg, dir.path(), &tasks, &stats, |_| {}).unwrap();
     let mut wider = tasks.clone();
     wider.iter_mut().for_each(|t| t.param.push(0.0));
-    let err = train(&cfg.clone().iterations(3), dir.path(), &wider, &stats, |_| {}).unwrap_err();
-    assert!(matches!(&err, ModelError::Mismatch { field, .. } if field == "task_dim"), "{err}");
-    assert!(err.to_string().contains("task_dim = 1 but data/config has 2"), "{err}");
+    let err = train(
+        &cfg.clone().iterations(3),
+        dir.path(),
+        &wider,
+        &stats,
+        |_| {},
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, ModelError::Mismatch { field, .. } if field == "task_dim"),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .contains("task_dim = 1 but data/config has 2"),
+        "{err}"
+    );
     let other = cfg.clone().seed(99);
     let err = train(&other, dir.path(), &tasks, &stats, |_| {}).unwrap_err();
     assert!(err.to_string().contains("seed"), "{err}");

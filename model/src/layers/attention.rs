@@ -44,7 +44,10 @@ fn head_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize, stride: usize) -> 
 impl CausalSelfAttention {
     /// Attention over `seq` tokens of width `dim` split into `heads` heads.
     pub fn new(dim: usize, heads: usize, seq: usize) -> Self {
-        assert!(heads > 0 && dim % heads == 0, "width {dim} not divisible by {heads} heads");
+        assert!(
+            heads > 0 && dim.is_multiple_of(heads),
+            "width {dim} not divisible by {heads} heads"
+        );
         Self { dim, heads, seq }
     }
 
@@ -62,12 +65,23 @@ impl CausalSelfAttention {
     /// receives the softmax probabilities, `att_drop` (same length, training only) the
     /// probabilities after dropout (same length as `att`, untouched in evaluation); `y [B·T × C]`
     /// is overwritten.
-    pub fn forward<T: Scalar>(&self, y: &mut [T], att: &mut [T], att_drop: &mut [T], qkv: &[T], key_mask: &[T], drop: AttnDropout) {
+    pub fn forward<T: Scalar>(
+        &self,
+        y: &mut [T],
+        att: &mut [T],
+        att_drop: &mut [T],
+        qkv: &[T],
+        key_mask: &[T],
+        drop: AttnDropout,
+    ) {
         let (t, c, nh) = (self.seq, self.dim, self.heads);
         let d = c / nh;
         let blk = self.block();
         assert!(
-            qkv.len() == y.len() * 3 && key_mask.len() * c == y.len() && att.len() == key_mask.len() / t * self.att_len() && att_drop.len() == att.len(),
+            qkv.len() == y.len() * 3
+                && key_mask.len() * c == y.len()
+                && att.len() == key_mask.len() / t * self.att_len()
+                && att_drop.len() == att.len(),
             "attention shapes"
         );
         let scale = T::from_f64(1.0 / (d as f64).sqrt());
@@ -82,7 +96,14 @@ impl CausalSelfAttention {
                     let q = head_ref(&qkv[h * d..], t, d, 3 * c);
                     let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
                     let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
-                    matmul(head_mut(p, t, t, t), Accum::Replace, q, k.transpose(), scale, Par::Seq);
+                    matmul(
+                        head_mut(p, t, t, t),
+                        Accum::Replace,
+                        q,
+                        k.transpose(),
+                        scale,
+                        Par::Seq,
+                    );
                     masked_softmax(p, mask, t);
                     let probs: &[T] = match drop {
                         Some((dropout, key)) => {
@@ -93,7 +114,14 @@ impl CausalSelfAttention {
                         }
                         None => p,
                     };
-                    matmul(head_mut(&mut y[h * d..], t, d, c), Accum::Replace, head_ref(probs, t, t, t), v, T::ONE, Par::Seq);
+                    matmul(
+                        head_mut(&mut y[h * d..], t, d, c),
+                        Accum::Replace,
+                        head_ref(probs, t, t, t),
+                        v,
+                        T::ONE,
+                        Par::Seq,
+                    );
                 }
             });
     }
@@ -101,7 +129,16 @@ impl CausalSelfAttention {
     /// Backward; `dqkv [B·T × 3C]` is overwritten, `datt [B·att_len]` is scratch. `drop` must be
     /// the value given to the forward pass.
     #[allow(clippy::too_many_arguments)]
-    pub fn backward<T: Scalar>(&self, dqkv: &mut [T], datt: &mut [T], dy: &[T], qkv: &[T], att: &[T], att_drop: &[T], drop: AttnDropout) {
+    pub fn backward<T: Scalar>(
+        &self,
+        dqkv: &mut [T],
+        datt: &mut [T],
+        dy: &[T],
+        qkv: &[T],
+        att: &[T],
+        att_drop: &[T],
+        drop: AttnDropout,
+    ) {
         let (t, c, nh) = (self.seq, self.dim, self.heads);
         let d = c / nh;
         let blk = self.block();
@@ -109,29 +146,64 @@ impl CausalSelfAttention {
         dqkv.par_chunks_mut(t * 3 * c)
             .zip(datt.par_chunks_mut(self.att_len()))
             .zip(dy.par_chunks(t * c).zip(qkv.par_chunks(t * 3 * c)))
-            .zip(att.par_chunks(self.att_len()).zip(att_drop.par_chunks(self.att_len())))
+            .zip(
+                att.par_chunks(self.att_len())
+                    .zip(att_drop.par_chunks(self.att_len())),
+            )
             .enumerate()
             .for_each(|(b, (((dqkv, datt), (dy, qkv)), (att, att_drop)))| {
                 for h in 0..nh {
                     let p = &att[h * blk..h * blk + t * t];
-                    let probs = if drop.is_some() { &att_drop[h * blk..h * blk + t * t] } else { p };
+                    let probs = if drop.is_some() {
+                        &att_drop[h * blk..h * blk + t * t]
+                    } else {
+                        p
+                    };
                     let dp = &mut datt[h * blk..h * blk + t * t];
                     let q = head_ref(&qkv[h * d..], t, d, 3 * c);
                     let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
                     let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
                     let dyh = head_ref(&dy[h * d..], t, d, c);
                     // forward: y = probs · v
-                    matmul(head_mut(dp, t, t, t), Accum::Replace, dyh, v.transpose(), T::ONE, Par::Seq);
+                    matmul(
+                        head_mut(dp, t, t, t),
+                        Accum::Replace,
+                        dyh,
+                        v.transpose(),
+                        T::ONE,
+                        Par::Seq,
+                    );
                     let pt = head_ref(probs, t, t, t).transpose();
-                    matmul(head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c), Accum::Replace, pt, dyh, T::ONE, Par::Seq);
+                    matmul(
+                        head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c),
+                        Accum::Replace,
+                        pt,
+                        dyh,
+                        T::ONE,
+                        Par::Seq,
+                    );
                     if let Some((dropout, key)) = drop {
                         dropout.backward(dp, key, ((b * nh + h) * blk) as u64);
                     }
                     softmax_backward(dp, p, t, scale);
                     // forward: s = scale · q kᵀ (scale already folded into dp)
                     let ds = head_ref(&*dp, t, t, t);
-                    matmul(head_mut(&mut dqkv[h * d..], t, d, 3 * c), Accum::Replace, ds, k, T::ONE, Par::Seq);
-                    matmul(head_mut(&mut dqkv[c + h * d..], t, d, 3 * c), Accum::Replace, ds.transpose(), q, T::ONE, Par::Seq);
+                    matmul(
+                        head_mut(&mut dqkv[h * d..], t, d, 3 * c),
+                        Accum::Replace,
+                        ds,
+                        k,
+                        T::ONE,
+                        Par::Seq,
+                    );
+                    matmul(
+                        head_mut(&mut dqkv[c + h * d..], t, d, 3 * c),
+                        Accum::Replace,
+                        ds.transpose(),
+                        q,
+                        T::ONE,
+                        Par::Seq,
+                    );
                 }
             });
     }
@@ -151,7 +223,11 @@ fn masked_softmax<T: Scalar>(p: &mut [T], mask: &[T], t: usize) {
         for s in row.iter_mut() {
             // exp(−80) < 2e-35: flush instead of taking libm's slow underflow path
             let d = *s - mx;
-            *s = if d < T::from_f64(-80.0) { T::ZERO } else { d.exp() };
+            *s = if d < T::from_f64(-80.0) {
+                T::ZERO
+            } else {
+                d.exp()
+            };
             sum += *s;
         }
         let inv = T::ONE / sum;
@@ -167,7 +243,11 @@ fn softmax_backward<T: Scalar>(dp: &mut [T], p: &[T], t: usize, scale: T) {
     for (i, (drow, prow)) in dp.chunks_exact_mut(t).zip(p.chunks_exact(t)).enumerate() {
         let dot: T = drow.iter().zip(prow).map(|(&a, &b)| a * b).sum();
         for (j, (d, &pv)) in drow.iter_mut().zip(prow).enumerate() {
-            *d = if j <= i { scale * pv * (*d - dot) } else { T::ZERO };
+            *d = if j <= i {
+                scale * pv * (*d - dot)
+            } else {
+                T::ZERO
+            };
         }
     }
 }
@@ -180,23 +260,35 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     /// Naive reference: explicit loops over (b, h, i, j) with the same mask semantics.
-    fn naive_attention(qkv: &[f64], mask: &[f64], b: usize, t: usize, c: usize, nh: usize) -> Vec<f64> {
+    fn naive_attention(
+        qkv: &[f64],
+        mask: &[f64],
+        b: usize,
+        t: usize,
+        c: usize,
+        nh: usize,
+    ) -> Vec<f64> {
         let d = c / nh;
         let mut y = vec![0.0; b * t * c];
         for bi in 0..b {
             for h in 0..nh {
                 for i in 0..t {
-                    let at = |tok: usize, part: usize, e: usize| qkv[(bi * t + tok) * 3 * c + part * c + h * d + e];
+                    let at = |tok: usize, part: usize, e: usize| {
+                        qkv[(bi * t + tok) * 3 * c + part * c + h * d + e]
+                    };
                     let scores: Vec<f64> = (0..t)
                         .map(|j| {
-                            let s = (0..d).map(|e| at(i, 0, e) * at(j, 1, e)).sum::<f64>() / (d as f64).sqrt();
+                            let s = (0..d).map(|e| at(i, 0, e) * at(j, 1, e)).sum::<f64>()
+                                / (d as f64).sqrt();
                             (if j <= i { s } else { -1e4 }) + (1.0 - mask[bi * t + j]) * -1e4
                         })
                         .collect();
                     let mx = scores.iter().cloned().fold(f64::MIN, f64::max);
                     let z: f64 = scores.iter().map(|s| (s - mx).exp()).sum();
                     for e in 0..d {
-                        y[(bi * t + i) * c + h * d + e] = (0..t).map(|j| (scores[j] - mx).exp() / z * at(j, 2, e)).sum();
+                        y[(bi * t + i) * c + h * d + e] = (0..t)
+                            .map(|j| (scores[j] - mx).exp() / z * at(j, 2, e))
+                            .sum();
                     }
                 }
             }
@@ -204,7 +296,12 @@ mod tests {
         y
     }
 
-    fn run(att: &CausalSelfAttention, qkv: &[f64], mask: &[f64], drop: AttnDropout) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn run(
+        att: &CausalSelfAttention,
+        qkv: &[f64],
+        mask: &[f64],
+        drop: AttnDropout,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let b = mask.len() / att.seq;
         let mut y = vec![0.0; b * att.seq * att.dim];
         let mut p = vec![0.0; b * att.att_len()];
@@ -216,7 +313,9 @@ mod tests {
     /// Left-padded mask: sequence 0 has its first 3 tokens padded (so queries 0..3 are fully
     /// masked rows), sequence 1 none.
     fn left_padded_mask(b: usize, t: usize) -> Vec<f64> {
-        (0..b * t).map(|i| if i / t == 0 && i % t < 3 { 0.0 } else { 1.0 }).collect()
+        (0..b * t)
+            .map(|i| if i / t == 0 && i % t < 3 { 0.0 } else { 1.0 })
+            .collect()
     }
 
     #[test]

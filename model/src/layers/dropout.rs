@@ -20,7 +20,10 @@ pub struct DropoutKey(u64);
 impl DropoutKey {
     /// Key for `site` (a per-model dropout location number) in step `step` of a run seeded `seed`.
     pub fn new(seed: u64, step: u64, site: u64) -> Self {
-        Self(mix(mix(seed ^ 0x6a09_e667_f3bc_c908) ^ step).wrapping_add(site.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+        Self(
+            mix(mix(seed ^ 0x6a09_e667_f3bc_c908) ^ step)
+                .wrapping_add(site.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
+        )
     }
 }
 
@@ -43,8 +46,13 @@ pub struct Dropout {
 impl Dropout {
     /// Dropout dropping each element with probability `p` (quantised to 1/65536).
     pub fn new(p: f64) -> Self {
-        assert!((0.0..1.0).contains(&p), "dropout probability {p} outside [0, 1)");
-        Self { threshold: (p * 65536.0).round() as u32 }
+        assert!(
+            (0.0..1.0).contains(&p),
+            "dropout probability {p} outside [0, 1)"
+        );
+        Self {
+            threshold: (p * 65536.0).round() as u32,
+        }
     }
 
     /// Whether this dropout does nothing (p = 0).
@@ -58,7 +66,10 @@ impl Dropout {
         if self.is_identity() {
             return;
         }
-        assert!(offset % 4 == 0, "dropout offset {offset} not a multiple of 4");
+        assert!(
+            offset.is_multiple_of(4),
+            "dropout offset {offset} not a multiple of 4"
+        );
         let scale = T::from_f64(65536.0 / (65536.0 - self.threshold as f64));
         let th = self.threshold;
         x.par_chunks_mut(PAR_CHUNK).enumerate().for_each(|(c, xs)| {
@@ -92,7 +103,10 @@ mod tests {
         let dropped = x.iter().filter(|&&v| v == 0.0).count() as f64 / x.len() as f64;
         assert!((dropped - 0.1).abs() < 2e-3, "drop rate {dropped}");
         let mean = x.iter().sum::<f64>() / x.len() as f64;
-        assert!((mean - 1.0).abs() < 3e-3, "inverted dropout keeps the mean: {mean}");
+        assert!(
+            (mean - 1.0).abs() < 3e-3,
+            "inverted dropout keeps the mean: {mean}"
+        );
     }
 
     #[test]

@@ -19,12 +19,18 @@ pub fn rand_vec(rng: &mut impl Rng, n: usize) -> Vec<f64> {
 }
 
 /// Asserts `analytic ≈ ∂f/∂x` by central differences at every coordinate of `x`.
-pub fn check_grads(name: &str, x: &[f64], analytic: &[f64], mut f: impl FnMut(&[f64]) -> f64) {
+pub fn check_grads(name: &str, x: &[f64], analytic: &[f64], f: impl FnMut(&[f64]) -> f64) {
     check_grads_at(name, x, analytic, (0..x.len()).collect(), f);
 }
 
 /// As [`check_grads`] but only at the coordinates `idx` (for large tensors).
-pub fn check_grads_at(name: &str, x: &[f64], analytic: &[f64], idx: Vec<usize>, mut f: impl FnMut(&[f64]) -> f64) {
+pub fn check_grads_at(
+    name: &str,
+    x: &[f64],
+    analytic: &[f64],
+    idx: Vec<usize>,
+    mut f: impl FnMut(&[f64]) -> f64,
+) {
     assert_eq!(x.len(), analytic.len(), "{name}: gradient length");
     let mut xp = x.to_vec();
     for i in idx {
@@ -37,7 +43,11 @@ pub fn check_grads_at(name: &str, x: &[f64], analytic: &[f64], idx: Vec<usize>, 
         let num = (up - down) / (2.0 * H);
         let err = (analytic[i] - num).abs();
         let tol = 1e-6 * analytic[i].abs().max(num.abs()) + 1e-7;
-        assert!(err <= tol, "{name}[{i}]: analytic {} numeric {num} err {err:e} > tol {tol:e}", analytic[i]);
+        assert!(
+            err <= tol,
+            "{name}[{i}]: analytic {} numeric {num} err {err:e} > tol {tol:e}",
+            analytic[i]
+        );
     }
 }
 
@@ -45,7 +55,12 @@ pub fn check_grads_at(name: &str, x: &[f64], analytic: &[f64], idx: Vec<usize>, 
 /// identifies the linear region (e.g. a hash of all ReLU signs). Coordinates whose `±h` probes
 /// land in different pieces straddle a kink, where the derivative is undefined; they are skipped,
 /// and the check fails if more than 5 % are.
-pub fn check_grads_piecewise(name: &str, x: &[f64], analytic: &[f64], mut f: impl FnMut(&[f64]) -> (f64, u64)) {
+pub fn check_grads_piecewise(
+    name: &str,
+    x: &[f64],
+    analytic: &[f64],
+    mut f: impl FnMut(&[f64]) -> (f64, u64),
+) {
     let mut straddling = 0;
     let mut xp = x.to_vec();
     let mut smooth = Vec::new();
@@ -56,8 +71,16 @@ pub fn check_grads_piecewise(name: &str, x: &[f64], analytic: &[f64], mut f: imp
         xp[i] = orig - H;
         let down = f(&xp).1;
         xp[i] = orig;
-        if up == down { smooth.push(i) } else { straddling += 1 }
+        if up == down {
+            smooth.push(i)
+        } else {
+            straddling += 1
+        }
     }
-    assert!(straddling * 20 <= x.len(), "{name}: {straddling} of {} coordinates straddle a kink", x.len());
+    assert!(
+        straddling * 20 <= x.len(),
+        "{name}: {straddling} of {} coordinates straddle a kink",
+        x.len()
+    );
     check_grads_at(name, x, analytic, smooth, |v| f(v).0);
 }

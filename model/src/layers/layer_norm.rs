@@ -24,10 +24,21 @@ impl LayerNorm {
     }
 
     /// Forward: `out = (inp − mean)·rstd·weight + bias` per row; writes `mean[rows]`, `rstd[rows]`.
-    pub fn forward<T: Scalar>(&self, out: &mut [T], mean: &mut [T], rstd: &mut [T], inp: &[T], weight: &[T], bias: &[T]) {
+    pub fn forward<T: Scalar>(
+        &self,
+        out: &mut [T],
+        mean: &mut [T],
+        rstd: &mut [T],
+        inp: &[T],
+        weight: &[T],
+        bias: &[T],
+    ) {
         let c = self.dim;
         let rows = inp.len() / c;
-        assert!(out.len() == inp.len() && mean.len() == rows && rstd.len() == rows, "layernorm shapes");
+        assert!(
+            out.len() == inp.len() && mean.len() == rows && rstd.len() == rows,
+            "layernorm shapes"
+        );
         let chunk = chunk_rows(rows);
         let inv_c = T::from_f64(1.0 / c as f64);
         let eps = T::from_f64(LN_EPS);
@@ -64,7 +75,10 @@ impl LayerNorm {
     ) {
         let c = self.dim;
         let rows = inp.len() / c;
-        assert!(dinp.len() == inp.len() && dout.len() == inp.len() && mean.len() == rows, "layernorm backward shapes");
+        assert!(
+            dinp.len() == inp.len() && dout.len() == inp.len() && mean.len() == rows,
+            "layernorm backward shapes"
+        );
         let chunk = chunk_rows(rows);
         let inv_c = T::from_f64(1.0 / c as f64);
         let partials: Vec<Vec<T>> = dinp
@@ -75,7 +89,12 @@ impl LayerNorm {
             .map(|(((dx, dy), x), (mean, rstd))| {
                 let mut part = vec![T::ZERO; 2 * c];
                 let (pw, pb) = part.split_at_mut(c);
-                for (r, ((dx, dy), x)) in dx.chunks_exact_mut(c).zip(dy.chunks_exact(c)).zip(x.chunks_exact(c)).enumerate() {
+                for (r, ((dx, dy), x)) in dx
+                    .chunks_exact_mut(c)
+                    .zip(dy.chunks_exact(c))
+                    .zip(x.chunks_exact(c))
+                    .enumerate()
+                {
                     let (m, s) = (mean[r], rstd[r]);
                     let mut dnorm_mean = T::ZERO;
                     let mut dnorm_norm_mean = T::ZERO;
@@ -121,7 +140,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let (rows, c) = (130, 6);
         let ln = LayerNorm::new(c);
-        let x: Vec<f64> = rand_vec(&mut rng, rows * c).iter().map(|v| 3.0 * v + 0.5).collect();
+        let x: Vec<f64> = rand_vec(&mut rng, rows * c)
+            .iter()
+            .map(|v| 3.0 * v + 0.5)
+            .collect();
         let w = rand_vec(&mut rng, c);
         let b = rand_vec(&mut rng, c);
         let dout = rand_vec(&mut rng, rows * c);

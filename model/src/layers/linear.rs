@@ -34,9 +34,18 @@ impl Linear {
     pub fn forward<T: Scalar>(&self, out: &mut [T], inp: &[T], weight: &[T], bias: &[T]) {
         let (i, o) = (self.inp, self.out);
         let rows = inp.len() / i;
-        assert!(out.len() == rows * o && inp.len() == rows * i, "linear forward shapes");
-        assert!(weight.len() == o * i && bias.len() == o, "linear parameter shapes");
-        out.par_chunks_mut(chunk_rows(rows) * o).for_each(|y| y.chunks_exact_mut(o).for_each(|row| row.copy_from_slice(bias)));
+        assert!(
+            out.len() == rows * o && inp.len() == rows * i,
+            "linear forward shapes"
+        );
+        assert!(
+            weight.len() == o * i && bias.len() == o,
+            "linear parameter shapes"
+        );
+        out.par_chunks_mut(chunk_rows(rows) * o).for_each(|y| {
+            y.chunks_exact_mut(o)
+                .for_each(|row| row.copy_from_slice(bias))
+        });
         gemm_abt(out, Accum::Add, inp, weight, rows, i, o);
     }
 
@@ -53,7 +62,10 @@ impl Linear {
     ) {
         let (i, o) = (self.inp, self.out);
         let rows = dout.len() / o;
-        assert!(inp.len() == rows * i && dweight.len() == o * i && dbias.len() == o, "linear backward shapes");
+        assert!(
+            inp.len() == rows * i && dweight.len() == o * i && dbias.len() == o,
+            "linear backward shapes"
+        );
         gemm_atb_acc(dweight, dout, inp, rows, o, i);
         col_sum_acc(dbias, dout, o);
         if let Some(dinp) = dinp {

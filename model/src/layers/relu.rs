@@ -17,13 +17,15 @@ pub fn relu_forward<T: Scalar>(x: &mut [T]) {
 
 /// In-place `dout *= (out > 0)`, where `out` is the forward output.
 pub fn relu_backward<T: Scalar>(dout: &mut [T], out: &[T]) {
-    dout.par_chunks_mut(PAR_CHUNK).zip(out.par_chunks(PAR_CHUNK)).for_each(|(d, y)| {
-        for (d, &y) in d.iter_mut().zip(y) {
-            if y <= T::ZERO {
-                *d = T::ZERO;
+    dout.par_chunks_mut(PAR_CHUNK)
+        .zip(out.par_chunks(PAR_CHUNK))
+        .for_each(|(d, y)| {
+            for (d, &y) in d.iter_mut().zip(y) {
+                if y <= T::ZERO {
+                    *d = T::ZERO;
+                }
             }
-        }
-    });
+        });
 }
 
 #[cfg(test)]
@@ -37,7 +39,10 @@ mod tests {
     fn relu_gradient_matches_finite_differences() {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         // keep inputs away from the kink at 0, where the derivative is undefined
-        let x: Vec<f64> = rand_vec(&mut rng, 200).iter().map(|v| if v.abs() < 0.01 { 0.5 } else { *v }).collect();
+        let x: Vec<f64> = rand_vec(&mut rng, 200)
+            .iter()
+            .map(|v| if v.abs() < 0.01 { 0.5 } else { *v })
+            .collect();
         let dout = rand_vec(&mut rng, 200);
         let mut y = x.clone();
         relu_forward(&mut y);

@@ -31,10 +31,12 @@ fn trajectories(arrays: &TaskArrays) -> Vec<Trajectory> {
 impl Dataset {
     /// Task `index` as model input: its main episodes and its prompt set.
     pub fn task_data(&self, index: usize) -> Result<TaskData, DataError> {
-        let record = self
-            .manifest()
-            .task(index)
-            .ok_or_else(|| DataError::Invalid(format!("dataset {} has no task {index}", self.dir().display())))?;
+        let record = self.manifest().task(index).ok_or_else(|| {
+            DataError::Invalid(format!(
+                "dataset {} has no task {index}",
+                self.dir().display()
+            ))
+        })?;
         Ok(TaskData {
             index,
             param: record.param.clone(),
@@ -45,10 +47,12 @@ impl Dataset {
 
     /// Only the prompt set of task `index` (what Trajectory-DT may see of a test task).
     pub fn prompt_data(&self, index: usize) -> Result<TaskData, DataError> {
-        let record = self
-            .manifest()
-            .task(index)
-            .ok_or_else(|| DataError::Invalid(format!("dataset {} has no task {index}", self.dir().display())))?;
+        let record = self.manifest().task(index).ok_or_else(|| {
+            DataError::Invalid(format!(
+                "dataset {} has no task {index}",
+                self.dir().display()
+            ))
+        })?;
         Ok(TaskData {
             index,
             param: record.param.clone(),
@@ -59,12 +63,20 @@ impl Dataset {
 
     /// Indices of the tasks of one split.
     pub fn split_indices(&self, split: Split) -> Vec<usize> {
-        self.manifest().tasks.iter().filter(|t| t.split == split).map(|t| t.index).collect()
+        self.manifest()
+            .tasks
+            .iter()
+            .filter(|t| t.split == split)
+            .map(|t| t.index)
+            .collect()
     }
 
     /// The training tasks' data and the state statistics. Test-task files are read only for
     /// [`StateStatsSource::AllTasks`], and then only for the statistics.
-    pub fn training_set(&self, source: StateStatsSource) -> Result<(Vec<TaskData>, StateStats), DataError> {
+    pub fn training_set(
+        &self,
+        source: StateStatsSource,
+    ) -> Result<(Vec<TaskData>, StateStats), DataError> {
         let train: Vec<TaskData> = self
             .split_indices(Split::Train)
             .into_iter()

@@ -14,6 +14,20 @@ use serde_json::json;
 pub enum BenchCommand {
     /// Environment steps per second under uniform random actions.
     Env(BenchEnvArgs),
+    /// One DT training step (forward + backward + clip + AdamW) and batched inference, at the
+    /// configurations of `../shared/tools/torch_dt_bench.py`.
+    Train(BenchTrainArgs),
+}
+
+/// Options of `mpdt bench train`.
+#[derive(Debug, Args)]
+pub struct BenchTrainArgs {
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Print one JSON object per configuration.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Options of `mpdt bench env`.
@@ -40,6 +54,7 @@ pub struct BenchEnvArgs {
 pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Env(args) => bench_env(args),
+        BenchCommand::Train(args) => bench_train(args),
     }
 }
 
@@ -103,6 +118,27 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
             "{}: {:.0} env steps/s ({} thread(s), {} env(s), {} steps in {:.2} s)",
             args.env, rate, args.threads, envs, steps, seconds
         );
+    }
+    Ok(())
+}
+
+fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
+    for record in model::bench_suite(args.threads) {
+        if args.json {
+            println!("{}", serde_json::to_string(&record)?);
+        } else {
+            println!(
+                "{:<16} {:<5} batch {:>3}  prompt_len {:>2}  {:>8.1} ms/step (min {:.1})  {:>8.0} tok/s  {:>6.1} GFLOP/s",
+                record.method,
+                record.kind,
+                record.batch,
+                record.prompt_len,
+                record.ms_per_step,
+                record.ms_min,
+                record.tokens_per_sec,
+                record.gflops
+            );
+        }
     }
     Ok(())
 }

@@ -95,7 +95,8 @@ pub fn config_path(run: &Path) -> PathBuf {
 /// Reads `RUN/config.toml`.
 pub fn load_run_config(run: &Path) -> anyhow::Result<RunConfig> {
     let path = config_path(run);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
@@ -109,7 +110,9 @@ fn parse_stats(s: &str) -> anyhow::Result<StateStatsSource> {
 
 /// The prompt variant for a method name and the problem's defaults.
 pub fn prompt_kind(method: &str, problem: &str, args: &TrainArgs) -> anyhow::Result<PromptKind> {
-    let learned = args.prompt_len.unwrap_or(paper::learned_prompt_len(problem));
+    let learned = args
+        .prompt_len
+        .unwrap_or(paper::learned_prompt_len(problem));
     let (j, h) = paper::trajectory_prompt(problem);
     Ok(match method {
         "dt" => PromptKind::Dt,
@@ -140,7 +143,9 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
         .dropout(args.dropout)
         .prompt(prompt);
     model.validate()?;
-    let lr = args.lr.unwrap_or(paper::learning_rate(prompt.learned_tokens() * 3));
+    let lr = args
+        .lr
+        .unwrap_or(paper::learning_rate(prompt.learned_tokens() * 3));
     let optim = AdamWConfig {
         lr,
         warmup_steps: args.warmup,
@@ -192,7 +197,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         progress.set_position(m.iter);
         progress.set_message(format!("loss {:.4}", m.loss));
         if progress.is_hidden() && (m.iter % 100 == 0 || m.iter == total) {
-            eprintln!("iter {:>6}  step {:>7}  loss {:.5}  lr {:.2e}  grad {:.3}  {:.0} tok/s", m.iter, m.step, m.loss, m.lr, m.grad_norm, m.tokens_per_sec);
+            eprintln!(
+                "iter {:>6}  step {:>7}  loss {:.5}  lr {:.2e}  grad {:.3}  {:.0} tok/s",
+                m.iter, m.step, m.loss, m.lr, m.grad_norm, m.tokens_per_sec
+            );
         }
     })
     .with_context(|| format!("training {}", args.out.display()))?;

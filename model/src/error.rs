@@ -37,7 +37,15 @@ pub enum ModelError {
         /// Value in the data or the new config.
         other: String,
     },
-    /// Training produced a NaN or infinity.
+    /// The periodic evaluation hook failed.
+    #[error("evaluation at iteration {iteration} failed: {message}")]
+    Eval {
+        /// The iteration whose evaluation failed.
+        iteration: u64,
+        /// What the evaluator reported.
+        message: String,
+    },
+    /// A NaN or infinite value stopped training.
     #[error("non-finite {what} at step {step} (last good checkpoint kept)")]
     NonFinite {
         /// `loss` or `gradient`.

@@ -59,5 +59,5 @@ pub use policy::{Context, Policy};
 pub use sampler::{BatchSampler, SegmentSpec, TRAIN_PAD_ACTION, sample_trajectory_prompt};
 pub use scalar::Scalar;
 pub use synthetic::synthetic_batch;
-pub use trainer::{IterMetrics, TrainConfig, train};
+pub use trainer::{EvalFn, EvalHook, IterMetrics, TrainConfig, train, train_with_eval};
 pub use workspace::Workspace;

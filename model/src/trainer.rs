@@ -111,6 +111,9 @@ pub struct IterMetrics {
     pub grad_norm: f64,
     /// Trained tokens (rows × T) per wall-clock second.
     pub tokens_per_sec: f64,
+    /// What the periodic evaluation reported at this iteration, if it ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval: Option<serde_json::Value>,
 }
 
 /// Where the run's files live.
@@ -183,14 +186,39 @@ fn check_resume(path: &Path, old: &TrainConfig, new: &TrainConfig) -> Result<()>
     Ok(())
 }
 
-/// Trains in `run_dir` on `tasks` (the training tasks, in a fixed order) normalised by `stats`,
-/// resuming from `run_dir/checkpoint.safetensors` if present. `progress` is called after every
-/// iteration. Returns the final checkpoint contents.
+/// The evaluator's signature: iteration, current model, state statistics → a JSON summary.
+pub type EvalFn<'a> = dyn FnMut(u64, &DecisionTransformer<f32>, &StateStats) -> std::result::Result<serde_json::Value, String> + 'a;
+
+/// Periodic evaluation during training (the learning curves of the paper's figures): after every
+/// `every`-th iteration `run` is called and its result stored under `eval` in that iteration's
+/// `metrics.jsonl` line. It must be deterministic so a resumed run writes the same lines.
+pub struct EvalHook<'a> {
+    /// Iterations between evaluations.
+    pub every: u64,
+    /// The evaluator.
+    pub run: Box<EvalFn<'a>>,
+}
+
+/// [`train_with_eval`] without periodic evaluation.
 pub fn train(
     config: &TrainConfig,
     run_dir: &Path,
     tasks: &[TaskData],
     stats: &StateStats,
+    progress: impl FnMut(&IterMetrics),
+) -> Result<Checkpoint> {
+    train_with_eval(config, run_dir, tasks, stats, None, progress)
+}
+
+/// Trains in `run_dir` on `tasks` (the training tasks, in a fixed order) normalised by `stats`,
+/// resuming from `run_dir/checkpoint.safetensors` if present. `progress` is called after every
+/// iteration. Returns the final checkpoint contents.
+pub fn train_with_eval(
+    config: &TrainConfig,
+    run_dir: &Path,
+    tasks: &[TaskData],
+    stats: &StateStats,
+    mut eval: Option<EvalHook<'_>>,
     mut progress: impl FnMut(&IterMetrics),
 ) -> Result<Checkpoint> {
     config.model.validate()?;
@@ -273,14 +301,24 @@ pub fn train(
         }
         state.iteration += 1;
         let n = config.steps_per_iter.max(1) as f64;
-        let m = IterMetrics {
+        let mut m = IterMetrics {
             iter: state.iteration,
             step: state.step,
             loss: loss_sum / n,
             lr,
             grad_norm: norm_sum / n,
             tokens_per_sec: tokens_per_step * n / t0.elapsed().as_secs_f64(),
+            eval: None,
         };
+        if let Some(hook) = eval.as_mut().filter(|h| state.iteration % h.every.max(1) == 0) {
+            let value = (hook.run)(state.iteration, &state.model, &state.stats).map_err(|message| {
+                ModelError::Eval {
+                    iteration: state.iteration,
+                    message,
+                }
+            })?;
+            m.eval = Some(value);
+        }
         append_metrics(&metrics_path, &m)?;
         progress(&m);
         if state.iteration % config.checkpoint_every.max(1) == 0

@@ -29,17 +29,18 @@ fn trajectories(arrays: &TaskArrays) -> Vec<Trajectory> {
 }
 
 impl Dataset {
+    fn record_param(&self, index: usize) -> Result<Vec<f32>, DataError> {
+        self.manifest()
+            .task(index)
+            .map(|r| r.param.clone())
+            .ok_or_else(|| DataError::Invalid(format!("dataset {} has no task {index}", self.dir().display())))
+    }
+
     /// Task `index` as model input: its main episodes and its prompt set.
     pub fn task_data(&self, index: usize) -> Result<TaskData, DataError> {
-        let record = self.manifest().task(index).ok_or_else(|| {
-            DataError::Invalid(format!(
-                "dataset {} has no task {index}",
-                self.dir().display()
-            ))
-        })?;
         Ok(TaskData {
             index,
-            param: record.param.clone(),
+            param: self.record_param(index)?,
             trajectories: trajectories(&self.task(index)?),
             prompts: trajectories(&self.prompts(index)?),
         })
@@ -47,17 +48,19 @@ impl Dataset {
 
     /// Only the prompt set of task `index` (what Trajectory-DT may see of a test task).
     pub fn prompt_data(&self, index: usize) -> Result<TaskData, DataError> {
-        let record = self.manifest().task(index).ok_or_else(|| {
-            DataError::Invalid(format!(
-                "dataset {} has no task {index}",
-                self.dir().display()
-            ))
-        })?;
+        Ok(TaskData {
+            prompts: trajectories(&self.prompts(index)?),
+            ..self.param_data(index)?
+        })
+    }
+
+    /// Only the parameter of task `index` (what the task prompts see of a test task).
+    pub fn param_data(&self, index: usize) -> Result<TaskData, DataError> {
         Ok(TaskData {
             index,
-            param: record.param.clone(),
+            param: self.record_param(index)?,
             trajectories: Vec::new(),
-            prompts: trajectories(&self.prompts(index)?),
+            prompts: Vec::new(),
         })
     }
 

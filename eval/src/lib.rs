@@ -1,6 +1,38 @@
-//! Zero-shot evaluation: batched rollouts of a trained model, normalised scores, tables,
-//! plots and reports.
+//! Zero-shot evaluation: batched rollouts of a policy, normalised scores, learning curves,
+//! tables, plots and reports.
+//!
+//! Flow: [`rollout`] runs a [`BatchPolicy`] on a problem's tasks and gives a [`RolloutOutput`];
+//! [`EvalResults::new`] scores it into a run's `results.json`; runs' results are gathered in a
+//! [`StudyResults`]; [`ScoreTable`], [`LearningCurvePlot`] (from [`Curve`]s read from
+//! `metrics.jsonl`) and [`Report`] turn stored scores into the paper's tables and figures.
 
+pub mod curves;
+pub mod error;
+pub mod io;
+pub mod method;
+pub mod plot;
+pub mod policy;
+pub mod report;
+pub mod results;
+pub mod rollout;
 pub mod score;
+pub mod stats;
+pub mod study;
+pub mod table;
+pub mod task;
 
+pub use curves::{Curve, EvalLine, MeanCurve};
+pub use error::EvalError;
+pub use method::Method;
+pub use plot::{LabelledCurve, LearningCurvePlot, PlotFiles};
+pub use policy::{BatchPolicy, EpisodeContext};
+pub use report::{PlotLink, Report, ReportFiles, StageTime};
+pub use results::{EvalResults, TaskResult};
+pub use rollout::{
+    DEFAULT_EPISODES_PER_TASK, EpisodeOutcome, RolloutConfig, RolloutOutput, TaskOutcome, rollout,
+};
 pub use score::{ScoreRefs, normalized_score};
+pub use stats::MeanStd;
+pub use study::{ProblemScores, StudyResults};
+pub use table::{PROMPT_LENGTHS, ScoreRow, ScoreTable};
+pub use task::EvalTask;

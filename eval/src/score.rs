@@ -26,11 +26,23 @@ mod tests {
 
     #[test]
     fn expert_is_100_random_is_0() {
-        let refs = ScoreRefs { random: 13.13, expert: 277.39 };
+        let refs = ScoreRefs {
+            random: 13.13,
+            expert: 277.39,
+        };
         assert!((normalized_score(277.39, refs).unwrap() - 100.0).abs() < 1e-4);
         assert!(normalized_score(13.13, refs).unwrap().abs() < 1e-4);
         assert!((normalized_score(145.26, refs).unwrap() - 50.0).abs() < 1e-3);
         assert!(normalized_score(0.0, refs).unwrap() < 0.0);
-        assert_eq!(normalized_score(1.0, ScoreRefs { random: 2.0, expert: 2.0 }), None);
+        assert_eq!(
+            normalized_score(
+                1.0,
+                ScoreRefs {
+                    random: 2.0,
+                    expert: 2.0
+                }
+            ),
+            None
+        );
     }
 }

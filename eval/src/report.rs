@@ -1,0 +1,197 @@
+//! `report.md`: the study's tables, plots, settings, timings and versions, assembled from stored
+//! scores only (style anchors, "eval and CLI": tables and plots come from stored score files,
+//! never from live runs). [`Report::write`] also saves the [`StudyResults`] it printed as
+//! `results.json` beside it, so the two files cannot disagree.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::io::write_atomic;
+use crate::{EvalError, PlotFiles, ScoreTable, StudyResults};
+
+/// A figure to embed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlotLink {
+    /// Caption under the image.
+    pub caption: String,
+    /// The files; paths under the report directory are written relative to it.
+    pub files: PlotFiles,
+}
+
+/// Wall time of one pipeline stage (gen, train, eval, ...).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageTime {
+    /// Stage name.
+    pub stage: String,
+    /// Seconds of wall time.
+    pub seconds: f64,
+}
+
+/// Everything the report prints; the caller fills it from stored files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[must_use = "Builder functions return the updated builder"]
+pub struct Report {
+    /// The heading.
+    pub title: String,
+    /// The scores.
+    pub study: StudyResults,
+    /// Figures in order.
+    pub plots: Vec<PlotLink>,
+    /// (setting, value) pairs of the preset / hyper-parameters, in order.
+    pub hyperparameters: Vec<(String, String)>,
+    /// Stage timings in order.
+    pub stage_times: Vec<StageTime>,
+    /// (component, version) pairs: crate version, commit, rustc, ...
+    pub versions: Vec<(String, String)>,
+}
+
+/// Where [`Report::write`] put its files.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReportFiles {
+    /// `report.md`.
+    pub markdown: PathBuf,
+    /// `results.json` of the whole study.
+    pub results: PathBuf,
+}
+
+fn key_value_table(out: &mut String, header: (&str, &str), rows: &[(String, String)]) {
+    writeln!(out, "| {} | {} |\n|:---|:---|", header.0, header.1).expect("writing to a String");
+    for (k, v) in rows {
+        writeln!(out, "| {k} | {v} |").expect("writing to a String");
+    }
+}
+
+impl Report {
+    /// A report of `study` under `title`, with no figures or metadata yet.
+    pub fn new(title: impl Into<String>, study: StudyResults) -> Self {
+        Self {
+            title: title.into(),
+            study,
+            plots: Vec::new(),
+            hyperparameters: Vec::new(),
+            stage_times: Vec::new(),
+            versions: Vec::new(),
+        }
+    }
+
+    /// Embeds a figure.
+    pub fn plot(mut self, caption: impl Into<String>, files: PlotFiles) -> Self {
+        self.plots.push(PlotLink {
+            caption: caption.into(),
+            files,
+        });
+        self
+    }
+
+    /// Adds a setting of the preset.
+    pub fn hyperparameter(mut self, name: impl Into<String>, value: impl ToString) -> Self {
+        self.hyperparameters.push((name.into(), value.to_string()));
+        self
+    }
+
+    /// Adds a stage's wall time.
+    pub fn stage_time(mut self, stage: impl Into<String>, seconds: f64) -> Self {
+        self.stage_times.push(StageTime {
+            stage: stage.into(),
+            seconds,
+        });
+        self
+    }
+
+    /// Adds a component version.
+    pub fn version(mut self, component: impl Into<String>, version: impl Into<String>) -> Self {
+        self.versions.push((component.into(), version.into()));
+        self
+    }
+
+    /// The Markdown text; `dir` is where it will live (links are made relative to it).
+    pub fn to_markdown(&self, dir: &Path) -> String {
+        let mut out = format!("# {}\n\n", self.title);
+        let seeds = match self.study.seed_counts() {
+            Some((lo, hi)) if lo == hi => format!("{lo} seeds"),
+            Some((lo, hi)) => format!("{lo}–{hi} seeds"),
+            None => "no seeds".into(),
+        };
+        writeln!(
+            out,
+            "Mean normalised score 100·(R − R_random)/(R_expert − R_random), averaged over the \
+             tasks of a split, as mean ± population std over {seeds}; the best mean of each row \
+             is bold. All numbers are read from `results.json`.\n"
+        )
+        .expect("writing to a String");
+        let faults: usize = self.study.problems.iter().map(|p| p.faults).sum();
+        if faults > 0 {
+            writeln!(
+                out,
+                "**Warning:** {faults} evaluation episodes ended in a physics fault and were \
+                 left out of the scores.\n"
+            )
+            .expect("writing to a String");
+        }
+        let problems = &self.study.problems;
+        out.push_str("## Zero-shot performance on unseen tasks\n\n");
+        out.push_str(
+            &ScoreTable::by_method(problems.iter().map(|p| (p.name.as_str(), &p.unseen)))
+                .to_markdown(),
+        );
+        out.push_str("\n## Performance on seen (training) tasks\n\n");
+        out.push_str(
+            &ScoreTable::by_method(problems.iter().map(|p| (p.name.as_str(), &p.seen)))
+                .to_markdown(),
+        );
+        let ablated: Vec<_> = problems
+            .iter()
+            .filter(|p| !p.prompt_length.is_empty())
+            .map(|p| (p.name.as_str(), &p.prompt_length))
+            .collect();
+        if !ablated.is_empty() {
+            out.push_str("\n## Learned-prompt length ablation (Task-Learned-DT, unseen tasks)\n\n");
+            out.push_str(&ScoreTable::by_prompt_length(ablated).to_markdown());
+        }
+        if !self.plots.is_empty() {
+            out.push_str("\n## Learning curves\n\n");
+            for p in &self.plots {
+                let rel =
+                    |path: &Path| path.strip_prefix(dir).unwrap_or(path).display().to_string();
+                writeln!(
+                    out,
+                    "![{c}]({png})\n\n*{c}* ([SVG]({svg}))\n",
+                    c = p.caption,
+                    png = rel(&p.files.png),
+                    svg = rel(&p.files.svg)
+                )
+                .expect("writing to a String");
+            }
+        }
+        if !self.hyperparameters.is_empty() {
+            out.push_str("\n## Settings\n\n");
+            key_value_table(&mut out, ("setting", "value"), &self.hyperparameters);
+        }
+        if !self.stage_times.is_empty() {
+            out.push_str("\n## Wall time per stage\n\n| stage | seconds |\n|:---|---:|\n");
+            for s in &self.stage_times {
+                writeln!(out, "| {} | {:.1} |", s.stage, s.seconds).expect("writing to a String");
+            }
+            let total: f64 = self.stage_times.iter().map(|s| s.seconds).sum();
+            writeln!(out, "| **total** | **{total:.1}** |").expect("writing to a String");
+        }
+        if !self.versions.is_empty() {
+            out.push_str("\n## Versions\n\n");
+            key_value_table(&mut out, ("component", "version"), &self.versions);
+        }
+        out
+    }
+
+    /// Writes `dir/report.md` and `dir/results.json` (the study scores), both atomically.
+    pub fn write(&self, dir: &Path) -> Result<ReportFiles, EvalError> {
+        let files = ReportFiles {
+            markdown: dir.join("report.md"),
+            results: dir.join("results.json"),
+        };
+        self.study.save(&files.results)?;
+        write_atomic(&files.markdown, self.to_markdown(dir).as_bytes())?;
+        Ok(files)
+    }
+}

@@ -1,0 +1,175 @@
+//! The scores of a whole study (several problems × methods × seeds), collected from the runs'
+//! stored `results.json` files and saved as the study's own `results.json`, the single source
+//! of every number in `report.md`.
+//!
+//! Each cell is stored as `{"scores": [per seed], "mean": m, "std": s}`; the summary is what the
+//! report prints and is checked against the scores when the file is read.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use physics_envs::Split;
+use serde::{Deserialize, Serialize};
+
+use crate::io::{load_json, save_json};
+use crate::{EvalError, EvalResults, Method};
+
+/// Serde for `key → per-seed scores` maps, written with their mean and std.
+mod cells {
+    use std::collections::BTreeMap;
+
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::MeanStd;
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Cell {
+        scores: Vec<f32>,
+        mean: f32,
+        std: f32,
+    }
+
+    pub fn serialize<K: Serialize + Ord, S: Serializer>(
+        map: &BTreeMap<K, Vec<f32>>,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        let mut cells = BTreeMap::new();
+        for (k, scores) in map {
+            let stat =
+                MeanStd::of(scores).ok_or_else(|| serde::ser::Error::custom("empty cell"))?;
+            cells.insert(
+                k,
+                Cell {
+                    scores: scores.clone(),
+                    mean: stat.mean,
+                    std: stat.std,
+                },
+            );
+        }
+        cells.serialize(serializer)
+    }
+
+    pub fn deserialize<'de, K: Deserialize<'de> + Ord + std::fmt::Debug, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<BTreeMap<K, Vec<f32>>, D::Error> {
+        let cells = BTreeMap::<K, Cell>::deserialize(deserializer)?;
+        cells
+            .into_iter()
+            .map(|(k, cell)| {
+                let stat = MeanStd::of(&cell.scores)
+                    .ok_or_else(|| D::Error::custom(format!("cell {k:?}: no scores")))?;
+                let close = |a: f32, b: f32| (a - b).abs() <= 1e-5 * a.abs().max(1.0);
+                if !close(stat.mean, cell.mean) || !close(stat.std, cell.std) {
+                    return Err(D::Error::custom(format!(
+                        "cell {k:?}: stored mean {} ± {} but scores {:?} give {} ± {}",
+                        cell.mean, cell.std, cell.scores, stat.mean, stat.std
+                    )));
+                }
+                Ok((k, cell.scores))
+            })
+            .collect()
+    }
+}
+
+/// One problem's scores: per seed, the final mean normalised score of each run.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemScores {
+    /// Problem id, e.g. `maze2d`.
+    pub id: String,
+    /// Table row label, e.g. "Maze2D" (physics_envs `ProblemSpec::name`).
+    pub name: String,
+    /// Unseen (test) tasks: method → per-seed scores.
+    #[serde(with = "cells")]
+    pub unseen: BTreeMap<Method, Vec<f32>>,
+    /// Seen (training) tasks: method → per-seed scores.
+    #[serde(with = "cells")]
+    pub seen: BTreeMap<Method, Vec<f32>>,
+    /// Task-Learned-DT on unseen tasks by learned-prompt length; empty when not run.
+    #[serde(with = "cells")]
+    pub prompt_length: BTreeMap<usize, Vec<f32>>,
+    /// Evaluation episodes that ended in a physics fault, over all runs added.
+    pub faults: usize,
+}
+
+impl ProblemScores {
+    /// An empty entry.
+    pub fn new(id: impl Into<String>, name: impl Into<String>) -> Self {
+        Self {
+            id: id.into(),
+            name: name.into(),
+            ..Self::default()
+        }
+    }
+
+    /// Adds one run's (one seed's) final evaluation to the seen or unseen table by its split.
+    pub fn add(&mut self, method: Method, results: &EvalResults) {
+        let table = match results.split {
+            Split::Test => &mut self.unseen,
+            Split::Train => &mut self.seen,
+        };
+        table
+            .entry(method)
+            .or_default()
+            .push(results.normalized_score_mean);
+        self.faults += results.faults;
+    }
+
+    /// Adds one seed's unseen-task score of Task-Learned-DT with learned-prompt length `length`.
+    pub fn add_prompt_length(&mut self, length: usize, results: &EvalResults) {
+        self.prompt_length
+            .entry(length)
+            .or_default()
+            .push(results.normalized_score_mean);
+        self.faults += results.faults;
+    }
+}
+
+/// The study's `results.json`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyResults {
+    /// Problems in table row order.
+    pub problems: Vec<ProblemScores>,
+}
+
+impl StudyResults {
+    /// The entry of problem `id`, created (as row `name`) if missing.
+    pub fn problem_mut(&mut self, id: &str, name: &str) -> &mut ProblemScores {
+        let pos = match self.problems.iter().position(|p| p.id == id) {
+            Some(pos) => pos,
+            None => {
+                self.problems.push(ProblemScores::new(id, name));
+                self.problems.len() - 1
+            }
+        };
+        &mut self.problems[pos]
+    }
+
+    /// The range (fewest, most) of seeds over all cells, for the report's caption.
+    pub fn seed_counts(&self) -> Option<(usize, usize)> {
+        let counts = self.problems.iter().flat_map(|p| {
+            p.unseen
+                .values()
+                .chain(p.seen.values())
+                .chain(p.prompt_length.values())
+                .map(Vec::len)
+        });
+        counts.fold(None, |acc, n| match acc {
+            None => Some((n, n)),
+            Some((lo, hi)) => Some((lo.min(n), hi.max(n))),
+        })
+    }
+
+    /// Writes the file atomically.
+    pub fn save(&self, path: &Path) -> Result<(), EvalError> {
+        save_json(path, self)
+    }
+
+    /// Reads a file written by [`Self::save`], checking each cell's mean and std.
+    pub fn load(path: &Path) -> Result<Self, EvalError> {
+        load_json(path)
+    }
+}

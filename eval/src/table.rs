@@ -1,0 +1,166 @@
+//! The paper's score tables in Markdown: one row per problem, cells "mean ± std" over seeds with
+//! two decimals (population std, see [`crate::stats`]), the best mean of each row in bold
+//! (paper Tables 2, 4, 6, 8).
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use crate::{MeanStd, Method};
+
+/// The learned-prompt lengths of the paper's ablation (Table 4).
+pub const PROMPT_LENGTHS: [usize; 4] = [0, 3, 15, 30];
+
+/// One row: a label and one optional cell per column (`None` prints as "–").
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoreRow {
+    /// Row label, e.g. "Maze2D".
+    pub label: String,
+    /// Per column, the mean ± std over seeds.
+    pub cells: Vec<Option<MeanStd>>,
+}
+
+/// A table of per-seed score summaries.
+#[derive(Debug, Clone, PartialEq)]
+#[must_use = "Builder functions return the updated builder"]
+pub struct ScoreTable {
+    /// Header of the label column.
+    pub corner: String,
+    /// Column headers.
+    pub columns: Vec<String>,
+    /// Rows in insertion order.
+    pub rows: Vec<ScoreRow>,
+}
+
+impl ScoreTable {
+    /// An empty table with these headers.
+    pub fn new(corner: impl Into<String>, columns: Vec<String>) -> Self {
+        Self {
+            corner: corner.into(),
+            columns,
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row of per-column seed scores (an empty list gives an empty cell).
+    pub fn row(mut self, label: impl Into<String>, seed_scores: &[&[f32]]) -> Self {
+        assert_eq!(
+            seed_scores.len(),
+            self.columns.len(),
+            "ScoreTable::row: one cell per column"
+        );
+        self.rows.push(ScoreRow {
+            label: label.into(),
+            cells: seed_scores.iter().map(|s| MeanStd::of(s)).collect(),
+        });
+        self
+    }
+
+    /// The methods table (Tables 2, 6, 8): columns Task-Learned-DT, Task-DT, Trajectory-DT,
+    /// Pure-Learned-DT, DT; rows are (problem name, method → per-seed scores).
+    pub fn by_method<'a>(
+        rows: impl IntoIterator<Item = (&'a str, &'a BTreeMap<Method, Vec<f32>>)>,
+    ) -> Self {
+        let columns = Method::ALL.map(|m| m.display_name().to_string()).to_vec();
+        rows.into_iter()
+            .fold(Self::new("Problem", columns), |table, (label, scores)| {
+                let cells = Method::ALL.map(|m| scores.get(&m).map_or(&[][..], Vec::as_slice));
+                table.row(label, &cells)
+            })
+    }
+
+    /// The prompt-length ablation (Table 4): columns L ∈ [`PROMPT_LENGTHS`]; rows are (problem
+    /// name, L → per-seed scores).
+    pub fn by_prompt_length<'a>(
+        rows: impl IntoIterator<Item = (&'a str, &'a BTreeMap<usize, Vec<f32>>)>,
+    ) -> Self {
+        let columns = PROMPT_LENGTHS.map(|l| format!("L = {l}")).to_vec();
+        rows.into_iter()
+            .fold(Self::new("Problem", columns), |table, (label, scores)| {
+                let cells = PROMPT_LENGTHS.map(|l| scores.get(&l).map_or(&[][..], Vec::as_slice));
+                table.row(label, &cells)
+            })
+    }
+
+    /// GitHub-flavoured Markdown; in each row every cell whose mean equals the row's maximum
+    /// is bold.
+    pub fn to_markdown(&self) -> String {
+        let mut out = format!("| {} |", self.corner);
+        for c in &self.columns {
+            write!(out, " {c} |").expect("writing to a String");
+        }
+        out.push_str("\n|:---|");
+        out.push_str(&"---:|".repeat(self.columns.len()));
+        out.push('\n');
+        for row in &self.rows {
+            let best = row
+                .cells
+                .iter()
+                .flatten()
+                .map(|s| s.mean)
+                .fold(f32::NEG_INFINITY, f32::max);
+            write!(out, "| {} |", row.label).expect("writing to a String");
+            for cell in &row.cells {
+                match cell {
+                    Some(s) if s.mean == best => write!(out, " **{}** |", s.cell()),
+                    Some(s) => write!(out, " {} |", s.cell()),
+                    None => write!(out, " – |"),
+                }
+                .expect("writing to a String");
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn methods_table_has_paper_columns_bold_best_and_dash_for_missing() {
+        let scores: BTreeMap<Method, Vec<f32>> = [
+            (Method::TaskLearnedDt, vec![20.0, 23.0, 26.0]),
+            (Method::TaskDt, vec![17.5, 17.5, 17.5]),
+            (Method::Dt, vec![1.0, 3.0]),
+        ]
+        .into_iter()
+        .collect();
+        let md = ScoreTable::by_method([("Maze2D", &scores)]).to_markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(
+            lines[0],
+            "| Problem | Task-Learned-DT | Task-DT | Trajectory-DT | Pure-Learned-DT | DT |"
+        );
+        assert_eq!(lines[1], "|:---|---:|---:|---:|---:|---:|");
+        // std of 20, 23, 26 is √6 = 2.449; of 1, 3 it is 1.
+        assert_eq!(
+            lines[2],
+            "| Maze2D | **23.00 ± 2.45** | 17.50 ± 0.00 | – | – | 2.00 ± 1.00 |"
+        );
+        assert_eq!(lines.len(), 3);
+    }
+
+    #[test]
+    fn prompt_length_table_bolds_ties() {
+        let scores: BTreeMap<usize, Vec<f32>> = [
+            (0, vec![5.0]),
+            (3, vec![7.0]),
+            (15, vec![7.0]),
+            (30, vec![6.0]),
+        ]
+        .into_iter()
+        .collect();
+        let md = ScoreTable::by_prompt_length([("ML1-Push", &scores)]).to_markdown();
+        assert!(
+            md.starts_with("| Problem | L = 0 | L = 3 | L = 15 | L = 30 |\n"),
+            "{md}"
+        );
+        assert!(
+            md.ends_with(
+                "| ML1-Push | 5.00 ± 0.00 | **7.00 ± 0.00** | **7.00 ± 0.00** | 6.00 ± 0.00 |\n"
+            ),
+            "{md}"
+        );
+    }
+}

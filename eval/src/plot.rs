@@ -141,6 +141,9 @@ impl LearningCurvePlot {
             .x_desc("training iteration")
             .y_desc(&self.y_label)
             .label_style((FONT, 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
             .draw()?;
         for (k, line) in self.curves.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];

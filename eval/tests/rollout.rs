@@ -76,7 +76,7 @@ impl Env for MockEnv {
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         physics_envs::env::validate_action(action, 1)?;
         self.t += 1;
-        let fault = (self.fault_at == Some(self.t) && self.tag as u64 % 2 == 0)
+        let fault = (self.fault_at == Some(self.t) && (self.tag as u64).is_multiple_of(2))
             .then_some(Fault::NonFiniteState);
         Ok(Step {
             obs: vec![self.tag, self.t as f32],
@@ -260,7 +260,7 @@ fn physics_faults_are_flagged_and_left_out_of_the_scores() {
     let tasks = [EvalTask::expert(2, refs(0.0, 13.0))];
     let episodes = 8;
     let faulty: Vec<bool> = (0..episodes)
-        .map(|e| derive_seed(SEED, &[2, e]) % 1000 % 2 == 0)
+        .map(|e| (derive_seed(SEED, &[2, e]) % 1000).is_multiple_of(2))
         .collect();
     assert!(
         faulty.contains(&true) && faulty.contains(&false),

@@ -42,6 +42,9 @@ impl ScoreTable {
     }
 
     /// Appends a row of per-column seed scores (an empty list gives an empty cell).
+    ///
+    /// # Panics
+    /// If `seed_scores` does not have one entry per column.
     pub fn row(mut self, label: impl Into<String>, seed_scores: &[&[f32]]) -> Self {
         assert_eq!(
             seed_scores.len(),

@@ -136,12 +136,14 @@ impl EvalResults {
             .collect::<Result<Vec<_>, _>>()?;
         let scores: Vec<f32> = per_task.iter().map(|t| t.normalized_score).collect();
         let success: Vec<f32> = per_task.iter().map(|t| t.success_rate).collect();
-        let score = MeanStd::of(&scores).expect("one result per output task, and there is one");
+        let summary =
+            |v: &[f32]| MeanStd::of(v).expect("one result per output task, and there is one");
+        let score = summary(&scores);
         Ok(Self {
             split: first.split,
             normalized_score_mean: score.mean,
             normalized_score_std: score.std,
-            success_rate_mean: MeanStd::of(&success).map_or(0.0, |s| s.mean),
+            success_rate_mean: summary(&success).mean,
             faults: per_task.iter().map(|t| t.faults).sum(),
             per_task,
         })

@@ -7,6 +7,7 @@
 //! `metrics.jsonl`) and [`Report`] turn stored scores into the paper's tables and figures.
 
 pub mod curves;
+pub mod dt_policy;
 pub mod error;
 pub mod io;
 pub mod method;

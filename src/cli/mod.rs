@@ -1,6 +1,7 @@
 //! Subcommands; each is a clap-derive struct that is also the command's configuration.
 
 mod bench;
+mod eval_cmd;
 mod gen_cmd;
 mod info;
 mod paper;
@@ -25,6 +26,8 @@ enum Command {
     Gen(gen_cmd::GenArgs),
     /// Train one method on a dataset's training tasks (resumable).
     Train(train::TrainArgs),
+    /// Evaluate a trained run on unseen (test) or seen (train) tasks.
+    Eval(eval_cmd::EvalArgs),
     /// Measure throughput; prints JSON with --json.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -36,6 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Info(args) => info::run(&args),
         Command::Gen(args) => gen_cmd::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::Eval(args) => eval_cmd::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     }
 }

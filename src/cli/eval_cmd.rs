@@ -1,0 +1,144 @@
+//! `mpdt eval`: zero-shot (test split) or seen-task (train split) evaluation of a trained run.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use data_gen::Dataset;
+use eval::dt_policy::DtPolicy;
+use eval::{EvalResults, EvalTask, RolloutConfig, ScoreRefs, rollout};
+use model::{Policy, TaskData};
+use physics_envs::{EnvOptions, Split};
+
+use super::train::load_run_config;
+
+/// Options of `mpdt eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Run directory written by `mpdt train`.
+    #[arg(long)]
+    run: PathBuf,
+    /// test (unseen tasks, zero-shot) or train (seen tasks).
+    #[arg(long, default_value = "test")]
+    split: String,
+    /// Episodes per task.
+    #[arg(long, default_value_t = eval::DEFAULT_EPISODES_PER_TASK)]
+    episodes: usize,
+    /// Evaluation seed (independent of the training seed).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the results as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses a split name.
+pub fn parse_split(s: &str) -> anyhow::Result<Split> {
+    match s {
+        "test" => Ok(Split::Test),
+        "train" => Ok(Split::Train),
+        other => anyhow::bail!("unknown split '{other}' (known: test, train)"),
+    }
+}
+
+/// What an evaluation needs from the dataset: per task its score references and target
+/// return, and its parameter and prompt set — never its training trajectories.
+pub struct EvalInputs {
+    tasks: Vec<EvalTask>,
+    prompts: Vec<TaskData>,
+    options: EnvOptions,
+}
+
+impl EvalInputs {
+    /// Reads the manifest (and, for Trajectory-DT, the prompt sets) of `split`'s tasks.
+    /// R_expert and the target return are the task's best dataset return, R_random the mean of
+    /// the manifest's uniform-random episodes.
+    pub fn load(dataset: &Dataset, split: Split, with_prompts: bool) -> anyhow::Result<Self> {
+        let m = dataset.manifest();
+        anyhow::ensure!(
+            m.quality == "expert",
+            "{}: evaluation scores against the expert dataset's best return; this dataset is '{}' quality",
+            dataset.dir().display(),
+            m.quality
+        );
+        let indices = dataset.split_indices(split);
+        let tasks = indices
+            .iter()
+            .map(|&i| {
+                let r = m.task(i).expect("split indices come from the manifest");
+                EvalTask::expert(i, ScoreRefs { random: r.random_return, expert: r.return_max })
+            })
+            .collect();
+        let prompts = indices
+            .iter()
+            .map(|&i| if with_prompts { dataset.prompt_data(i) } else { dataset.param_data(i) })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { tasks, prompts, options: EnvOptions::default().reward(m.reward) })
+    }
+
+    /// Evaluates `policy`: `episodes` per task, all together, with evaluation seed `seed`.
+    pub fn evaluate(&self, problem: &str, policy: Policy, episodes: usize, seed: u64) -> anyhow::Result<EvalResults> {
+        let problem = physics_envs::problem(problem)?;
+        let mut dt = DtPolicy::new(policy, &self.prompts, seed)?;
+        let config = RolloutConfig::new(seed).episodes_per_task(episodes).env_options(self.options);
+        let output = rollout(problem.as_ref(), &self.tasks, &config, &mut dt)?;
+        Ok(EvalResults::new(&output, &self.tasks)?)
+    }
+}
+
+/// The results file of a run: the latest evaluation of each split.
+pub fn results_path(run: &Path) -> PathBuf {
+    run.join("results.json")
+}
+
+/// Adds `results` to `RUN/results.json` (keyed by split), atomically.
+pub fn save_results(run: &Path, results: &EvalResults) -> anyhow::Result<()> {
+    let path = results_path(run);
+    let mut all: BTreeMap<String, EvalResults> = if path.exists() {
+        eval::io::load_json(&path)?
+    } else {
+        BTreeMap::new()
+    };
+    all.insert(results.split.to_string(), results.clone());
+    eval::io::save_json(&path, &all)?;
+    Ok(())
+}
+
+/// Prints a per-task table.
+pub fn print_table(results: &EvalResults) {
+    println!("task  param           return_mean  normalized  success");
+    for t in &results.per_task {
+        println!(
+            "{:>4}  {:<14}  {:>11.2}  {:>10.2}  {:>7.2}",
+            t.index,
+            format!("{:?}", t.param),
+            t.return_mean,
+            t.normalized_score,
+            t.success_rate
+        );
+    }
+    println!(
+        "{} split: mean normalised score {:.2} (± {:.2} over tasks), success {:.2}",
+        results.split, results.normalized_score_mean, results.normalized_score_std, results.success_rate_mean
+    );
+}
+
+/// Evaluates the run's final checkpoint and stores the results.
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let split = parse_split(&args.split)?;
+    let config = load_run_config(&args.run)?;
+    let dataset = Dataset::open(&config.data)?;
+    let checkpoint = args.run.join("checkpoint.safetensors");
+    let policy = Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
+    let trajectory = policy.model.config.prompt.prompt_steps() > 0;
+    let inputs = EvalInputs::load(&dataset, split, trajectory)?;
+    let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed)?;
+    save_results(&args.run, &results)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&results)?);
+    } else {
+        print_table(&results);
+    }
+    Ok(())
+}

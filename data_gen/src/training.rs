@@ -33,7 +33,12 @@ impl Dataset {
         self.manifest()
             .task(index)
             .map(|r| r.param.clone())
-            .ok_or_else(|| DataError::Invalid(format!("dataset {} has no task {index}", self.dir().display())))
+            .ok_or_else(|| {
+                DataError::Invalid(format!(
+                    "dataset {} has no task {index}",
+                    self.dir().display()
+                ))
+            })
     }
 
     /// Task `index` as model input: its main episodes and its prompt set.

@@ -3,7 +3,9 @@
 
 use std::collections::BTreeMap;
 
-use model::{Context, Policy, PromptBatch, PromptKind, SegmentSpec, TaskData, sample_trajectory_prompt};
+use model::{
+    Context, Policy, PromptBatch, PromptKind, SegmentSpec, TaskData, sample_trajectory_prompt,
+};
 use physics_envs::seeding::rng_for;
 
 use crate::{BatchPolicy, EpisodeContext, EvalError};
@@ -52,7 +54,10 @@ impl BatchPolicy for DtPolicy {
     fn act(&mut self, contexts: &[EpisodeContext<'_>]) -> Result<Vec<f32>, EvalError> {
         let a = self.policy.model.config.act_dim;
         // kzl `get_action` appends a zero placeholder for the action being chosen.
-        let (mut act_off, mut ts_off) = (Vec::with_capacity(contexts.len()), Vec::with_capacity(contexts.len()));
+        let (mut act_off, mut ts_off) = (
+            Vec::with_capacity(contexts.len()),
+            Vec::with_capacity(contexts.len()),
+        );
         self.actions.clear();
         self.timesteps.clear();
         for ctx in contexts {
@@ -60,14 +65,17 @@ impl BatchPolicy for DtPolicy {
             self.actions.extend_from_slice(ctx.actions);
             self.actions.extend(std::iter::repeat_n(0.0, a));
             ts_off.push(self.timesteps.len());
-            self.timesteps.extend(ctx.timesteps.iter().map(|&t| t as usize));
+            self.timesteps
+                .extend(ctx.timesteps.iter().map(|&t| t as usize));
         }
         let mut model_contexts = Vec::with_capacity(contexts.len());
         for (i, ctx) in contexts.iter().enumerate() {
-            let task = self
-                .params
-                .get(&ctx.task)
-                .ok_or_else(|| EvalError::Policy(format!("task {} was not prepared for this policy", ctx.task)))?;
+            let task = self.params.get(&ctx.task).ok_or_else(|| {
+                EvalError::Policy(format!(
+                    "task {} was not prepared for this policy",
+                    ctx.task
+                ))
+            })?;
             let n = ctx.len();
             model_contexts.push(Context {
                 states: ctx.states,
@@ -78,6 +86,8 @@ impl BatchPolicy for DtPolicy {
                 prompt: self.prompts.get(&ctx.task),
             });
         }
-        self.policy.act(&model_contexts).map_err(|e| EvalError::Policy(e.to_string()))
+        self.policy
+            .act(&model_contexts)
+            .map_err(|e| EvalError::Policy(e.to_string()))
     }
 }

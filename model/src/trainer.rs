@@ -187,7 +187,12 @@ fn check_resume(path: &Path, old: &TrainConfig, new: &TrainConfig) -> Result<()>
 }
 
 /// The evaluator's signature: iteration, current model, state statistics → a JSON summary.
-pub type EvalFn<'a> = dyn FnMut(u64, &DecisionTransformer<f32>, &StateStats) -> std::result::Result<serde_json::Value, String> + 'a;
+pub type EvalFn<'a> = dyn FnMut(
+        u64,
+        &DecisionTransformer<f32>,
+        &StateStats,
+    ) -> std::result::Result<serde_json::Value, String>
+    + 'a;
 
 /// Periodic evaluation during training (the learning curves of the paper's figures): after every
 /// `every`-th iteration `run` is called and its result stored under `eval` in that iteration's
@@ -310,13 +315,17 @@ pub fn train_with_eval(
             tokens_per_sec: tokens_per_step * n / t0.elapsed().as_secs_f64(),
             eval: None,
         };
-        if let Some(hook) = eval.as_mut().filter(|h| state.iteration % h.every.max(1) == 0) {
-            let value = (hook.run)(state.iteration, &state.model, &state.stats).map_err(|message| {
-                ModelError::Eval {
-                    iteration: state.iteration,
-                    message,
-                }
-            })?;
+        if let Some(hook) = eval
+            .as_mut()
+            .filter(|h| state.iteration % h.every.max(1) == 0)
+        {
+            let value =
+                (hook.run)(state.iteration, &state.model, &state.stats).map_err(|message| {
+                    ModelError::Eval {
+                        iteration: state.iteration,
+                        message,
+                    }
+                })?;
             m.eval = Some(value);
         }
         append_metrics(&metrics_path, &m)?;

@@ -67,21 +67,45 @@ impl EvalInputs {
             .iter()
             .map(|&i| {
                 let r = m.task(i).expect("split indices come from the manifest");
-                EvalTask::expert(i, ScoreRefs { random: r.random_return, expert: r.return_max })
+                EvalTask::expert(
+                    i,
+                    ScoreRefs {
+                        random: r.random_return,
+                        expert: r.return_max,
+                    },
+                )
             })
             .collect();
         let prompts = indices
             .iter()
-            .map(|&i| if with_prompts { dataset.prompt_data(i) } else { dataset.param_data(i) })
+            .map(|&i| {
+                if with_prompts {
+                    dataset.prompt_data(i)
+                } else {
+                    dataset.param_data(i)
+                }
+            })
             .collect::<Result<_, _>>()?;
-        Ok(Self { tasks, prompts, options: EnvOptions::default().reward(m.reward) })
+        Ok(Self {
+            tasks,
+            prompts,
+            options: EnvOptions::default().reward(m.reward),
+        })
     }
 
     /// Evaluates `policy`: `episodes` per task, all together, with evaluation seed `seed`.
-    pub fn evaluate(&self, problem: &str, policy: Policy, episodes: usize, seed: u64) -> anyhow::Result<EvalResults> {
+    pub fn evaluate(
+        &self,
+        problem: &str,
+        policy: Policy,
+        episodes: usize,
+        seed: u64,
+    ) -> anyhow::Result<EvalResults> {
         let problem = physics_envs::problem(problem)?;
         let mut dt = DtPolicy::new(policy, &self.prompts, seed)?;
-        let config = RolloutConfig::new(seed).episodes_per_task(episodes).env_options(self.options);
+        let config = RolloutConfig::new(seed)
+            .episodes_per_task(episodes)
+            .env_options(self.options);
         let output = rollout(problem.as_ref(), &self.tasks, &config, &mut dt)?;
         Ok(EvalResults::new(&output, &self.tasks)?)
     }
@@ -120,7 +144,10 @@ pub fn print_table(results: &EvalResults) {
     }
     println!(
         "{} split: mean normalised score {:.2} (± {:.2} over tasks), success {:.2}",
-        results.split, results.normalized_score_mean, results.normalized_score_std, results.success_rate_mean
+        results.split,
+        results.normalized_score_mean,
+        results.normalized_score_std,
+        results.success_rate_mean
     );
 }
 
@@ -130,7 +157,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let config = load_run_config(&args.run)?;
     let dataset = Dataset::open(&config.data)?;
     let checkpoint = args.run.join("checkpoint.safetensors");
-    let policy = Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
+    let policy =
+        Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
     let trajectory = policy.model.config.prompt.prompt_steps() > 0;
     let inputs = EvalInputs::load(&dataset, split, trajectory)?;
     let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed)?;

@@ -5,7 +5,9 @@ mod eval_cmd;
 mod gen_cmd;
 mod info;
 mod paper;
+mod preset;
 mod progress;
+mod reproduce;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +30,8 @@ enum Command {
     Train(train::TrainArgs),
     /// Evaluate a trained run on unseen (test) or seen (train) tasks.
     Eval(eval_cmd::EvalArgs),
+    /// Run the whole study for a problem: data, all methods and seeds, tables and plots.
+    Reproduce(reproduce::ReproduceArgs),
     /// Measure throughput; prints JSON with --json.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -40,6 +44,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Gen(args) => gen_cmd::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     }
 }

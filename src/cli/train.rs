@@ -5,9 +5,14 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use data_gen::{Dataset, StateStatsSource};
-use model::{AdamWConfig, ModelConfig, PromptKind, TrainConfig, train};
+use model::{
+    AdamWConfig, Checkpoint, DecisionTransformer, EvalHook, ModelConfig, Policy, PromptKind,
+    StateStats, TrainConfig, train_with_eval,
+};
+use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
+use super::eval_cmd::EvalInputs;
 use super::paper;
 use super::progress::bar;
 
@@ -69,6 +74,13 @@ pub struct TrainArgs {
     /// Write a checkpoint every this many iterations.
     #[arg(long, default_value_t = 100)]
     pub checkpoint_every: u64,
+    /// Evaluate zero-shot on the test tasks every this many iterations (0: never); the
+    /// results go into `metrics.jsonl` under "eval" (the learning curves).
+    #[arg(long, default_value_t = 0)]
+    pub eval_every: u64,
+    /// Episodes per task of those evaluations.
+    #[arg(long, default_value_t = eval::DEFAULT_EPISODES_PER_TASK)]
+    pub eval_episodes: usize,
     /// Run directory (re-running the same command resumes it).
     #[arg(long)]
     pub out: PathBuf,
@@ -83,6 +95,10 @@ pub struct RunConfig {
     pub problem: String,
     /// Where the state statistics came from.
     pub state_stats: StateStatsSource,
+    /// Iterations between test-split evaluations during training (0: none).
+    pub eval_every: u64,
+    /// Episodes per task of those evaluations.
+    pub eval_episodes: usize,
     /// The trainer's configuration.
     pub train: TrainConfig,
 }
@@ -163,6 +179,8 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
         data: args.data.clone(),
         problem: m.problem.clone(),
         state_stats: parse_stats(&args.state_stats)?,
+        eval_every: args.eval_every,
+        eval_episodes: args.eval_episodes,
         train,
     })
 }
@@ -185,30 +203,73 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Trains (or resumes) the run.
-pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
-    let dataset = Dataset::open(&args.data)?;
-    let config = run_config(args, &dataset)?;
-    prepare_run_dir(&args.out, &config)?;
+/// Seed of the evaluations during training (fixed, so a resumed run writes the same lines).
+pub const TRAINING_EVAL_SEED: u64 = 0;
+
+/// Trains (or resumes) the run in `out` described by `config`, evaluating on the test split
+/// every `config.eval_every` iterations.
+pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
+    prepare_run_dir(out, config)?;
+    let dataset = Dataset::open(&config.data)?;
     let (tasks, stats) = dataset.training_set(config.state_stats)?;
+    let hook = if config.eval_every > 0 {
+        let trajectory = config.train.model.prompt.prompt_steps() > 0;
+        let inputs = EvalInputs::load(&dataset, Split::Test, trajectory)?;
+        let (problem, episodes, train_cfg) = (
+            config.problem.clone(),
+            config.eval_episodes,
+            config.train.clone(),
+        );
+        Some(EvalHook {
+            every: config.eval_every,
+            run: Box::new(
+                move |_, model: &DecisionTransformer<f32>, stats: &StateStats| {
+                    let policy = Policy::new(model.clone(), stats.clone(), train_cfg.clone());
+                    let results = inputs
+                        .evaluate(&problem, policy, episodes, TRAINING_EVAL_SEED)
+                        .map_err(|e| format!("{e:#}"))?;
+                    serde_json::to_value(&results).map_err(|e| e.to_string())
+                },
+            ),
+        })
+    } else {
+        None
+    };
     let total = config.train.iterations;
-    let progress = bar(total, &config.train.model.prompt.method().to_string());
-    let checkpoint = train(&config.train, &args.out, &tasks, &stats, |m| {
+    let method = config.train.model.prompt.method();
+    let progress = bar(total, &format!("{} {method}", out.display()));
+    let checkpoint = train_with_eval(&config.train, out, &tasks, &stats, hook, |m| {
         progress.set_position(m.iter);
-        progress.set_message(format!("loss {:.4}", m.loss));
+        let score = m
+            .eval
+            .as_ref()
+            .and_then(|e| e["normalized_score_mean"].as_f64());
+        if let Some(score) = score {
+            progress.println(format!(
+                "{method} iter {}: zero-shot normalised score {score:.2}",
+                m.iter
+            ));
+        }
         if progress.is_hidden() && (m.iter % 100 == 0 || m.iter == total) {
             eprintln!(
-                "iter {:>6}  step {:>7}  loss {:.5}  lr {:.2e}  grad {:.3}  {:.0} tok/s",
+                "{method} iter {:>6}  step {:>7}  loss {:.5}  lr {:.2e}  grad {:.3}  {:.0} tok/s",
                 m.iter, m.step, m.loss, m.lr, m.grad_norm, m.tokens_per_sec
             );
         }
     })
-    .with_context(|| format!("training {}", args.out.display()))?;
+    .with_context(|| format!("training {}", out.display()))?;
     progress.finish_and_clear();
+    Ok(checkpoint)
+}
+
+/// `mpdt train`.
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let dataset = Dataset::open(&args.data)?;
+    let config = run_config(args, &dataset)?;
+    let checkpoint = train_run(&config, &args.out)?;
     println!(
-        "trained {} on {} tasks for {} iterations ({} steps): {}",
+        "trained {} for {} iterations ({} steps): {}",
         config.train.model.prompt.method(),
-        tasks.len(),
         checkpoint.iteration,
         checkpoint.step,
         args.out.join("checkpoint.safetensors").display()

@@ -1,0 +1,115 @@
+//! Study presets: `paper` is the paper's protocol; `quick` cuts it to a laptop budget.
+
+use serde::Serialize;
+
+/// Every knob of a study run, for all methods alike.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Preset {
+    /// Name (`quick` or `paper`).
+    pub name: &'static str,
+    /// Expert episodes per task in the dataset.
+    pub gen_episodes: usize,
+    /// Training iterations (None: the paper's per-problem value).
+    pub iterations: Option<u64>,
+    /// Gradient steps per iteration.
+    pub steps_per_iter: u64,
+    /// Segments per training task per step.
+    pub batch_per_task: usize,
+    /// Warm-up steps.
+    pub warmup: u64,
+    /// Embedding size H.
+    pub hidden: usize,
+    /// Transformer blocks.
+    pub layers: usize,
+    /// Context length K.
+    pub context: usize,
+    /// Iterations between zero-shot evaluations during training (the learning curves).
+    pub eval_every: u64,
+    /// Episodes per task of those evaluations.
+    pub curve_episodes: usize,
+    /// Episodes per task of the final unseen-task evaluation.
+    pub test_episodes: usize,
+    /// Episodes per task of the final seen-task evaluation.
+    pub train_episodes: usize,
+    /// Training seeds.
+    pub seeds: Vec<u64>,
+}
+
+impl Preset {
+    /// The paper: 100 episodes per task, 6000 iterations × 10 steps, 16 segments per task,
+    /// warm-up 10⁴, H = 128, 3 layers, K = 20, evaluation every 500 iterations with 20
+    /// episodes per task, seeds 1, 6, 8 (appendix "Hyperparameters").
+    pub fn paper() -> Self {
+        Self {
+            name: "paper",
+            gen_episodes: 100,
+            iterations: None,
+            steps_per_iter: 10,
+            batch_per_task: 16,
+            warmup: 10_000,
+            hidden: 128,
+            layers: 3,
+            context: 20,
+            eval_every: 500,
+            curve_episodes: 20,
+            test_episodes: 20,
+            train_episodes: 20,
+            seeds: vec![1, 6, 8],
+        }
+    }
+
+    /// A budget that shows the paper's ordering on maze2d in about a quarter of an hour on two
+    /// cores. What it cuts, relative to `paper`: the model (H = 64, 2 layers), the training
+    /// (300 iterations × 5 steps of 4 segments per task, warm-up 300 steps), the evaluation
+    /// episodes (10 per unseen task, 4 per seen task, curves every 50 iterations with 4) and the
+    /// seeds (1 and 6). The dataset and the prompts are the paper's.
+    pub fn quick() -> Self {
+        Self {
+            name: "quick",
+            gen_episodes: 100,
+            iterations: Some(300),
+            steps_per_iter: 5,
+            batch_per_task: 4,
+            warmup: 300,
+            hidden: 64,
+            layers: 2,
+            context: 20,
+            eval_every: 50,
+            curve_episodes: 4,
+            test_episodes: 10,
+            train_episodes: 4,
+            seeds: vec![1, 6],
+        }
+    }
+
+    /// The smallest budget that still runs every stage: for the end-to-end test, not for
+    /// conclusions (3 episodes per task, 4 iterations, H = 32, 1 layer, 1–2 evaluation episodes).
+    pub fn smoke() -> Self {
+        Self {
+            name: "smoke",
+            gen_episodes: 3,
+            iterations: Some(4),
+            steps_per_iter: 2,
+            batch_per_task: 2,
+            warmup: 10,
+            hidden: 32,
+            layers: 1,
+            context: 10,
+            eval_every: 2,
+            curve_episodes: 1,
+            test_episodes: 2,
+            train_episodes: 1,
+            seeds: vec![1, 6],
+        }
+    }
+
+    /// Looks a preset up by name.
+    pub fn named(name: &str) -> anyhow::Result<Self> {
+        match name {
+            "paper" => Ok(Self::paper()),
+            "quick" => Ok(Self::quick()),
+            "smoke" => Ok(Self::smoke()),
+            other => anyhow::bail!("unknown preset '{other}' (known: quick, paper, smoke)"),
+        }
+    }
+}

@@ -11,10 +11,9 @@
 use crate::batch::Batch;
 use crate::config::ModelConfig;
 use crate::error::{ModelError, Result};
-use crate::layers::{
-    AttnDropout, CausalSelfAttention, Dropout, DropoutKey, relu_backward, relu_forward,
-};
+use crate::layers::{AttnDropout, CausalSelfAttention, Dropout, DropoutKey};
 use crate::loss::masked_mse;
+use crate::matmul::{col_sum_seq, gemm_atb_acc};
 use crate::params::{BlockParams, ParamIndex};
 use crate::prompt::{prompt_backward, prompt_forward};
 use crate::scalar::Scalar;
@@ -48,15 +47,30 @@ pub struct DecisionTransformer<T = f32> {
     pub params: Vec<T>,
 }
 
-/// Per-token elementwise `out += x` in parallel.
-fn add_assign<T: Scalar>(out: &mut [T], x: &[T]) {
-    out.par_chunks_mut(1 << 14)
-        .zip(x.par_chunks(1 << 14))
-        .for_each(|(o, x)| {
-            for (o, &x) in o.iter_mut().zip(x) {
-                *o += x;
-            }
-        });
+/// Sequences per parallel chunk of a block: about 512 tokens (the chunk's MLP activations stay
+/// near L2 size while faer's `Par::Seq` GEMMs still run at full speed), at least two chunks once
+/// there are 8 rows so both cores work at batch 16, and a multiple of 4 so every chunk's first
+/// element offset is a multiple of 4 as [`Dropout`] masks require. A function of the shape only
+/// (determinism).
+fn chunk_seqs(rows: usize, t: usize) -> usize {
+    let target = (512 / t.max(1)).max(4).div_ceil(4) * 4;
+    let half = rows.div_ceil(2).div_ceil(4) * 4;
+    target.min(half).max(4)
+}
+
+/// Rows `tok0..tok0 + rows` of a `[N × width]` buffer.
+fn rows_of<T>(buf: &[T], tok0: usize, rows: usize, width: usize) -> &[T] {
+    &buf[tok0 * width..(tok0 + rows) * width]
+}
+
+/// `x = drop(x) + resid` on one chunk whose first element is element `offset` of the site.
+fn dropout_add<T: Scalar>(x: &mut [T], resid: &[T], drop: AttnDropout, offset: u64) {
+    if let Some((d, key)) = drop {
+        d.apply(x, key, offset);
+    }
+    for (v, &r) in x.iter_mut().zip(resid) {
+        *v += r;
+    }
 }
 
 /// Row index (in `[rows·T]`) of the state token of step `k` of row `r`.
@@ -205,6 +219,10 @@ impl<T: Scalar> DecisionTransformer<T> {
         Ok(())
     }
 
+    /// One pre-LN block, fused: each rayon task takes a chunk of whole sequences
+    /// ([`chunk_seqs`]) through LN → qkv → attention → proj → dropout → residual → LN → fc → ReLU →
+    /// fc_proj → dropout → residual with `Par::Seq` GEMMs, so each layer is one parallel region
+    /// and the chunk's activations stay in cache between the steps.
     fn block_forward(
         &self,
         bp: &BlockParams,
@@ -214,43 +232,96 @@ impl<T: Scalar> DecisionTransformer<T> {
         key_mask: &[T],
         mode: Mode,
     ) {
-        let params = &self.params;
+        let (h, t) = (self.config.hidden, self.config.seq_len());
+        let attn = self.attention();
+        let al = attn.att_len();
+        let spc = chunk_seqs(key_mask.len() / t, t);
+        let n = spc * t;
         let site = 1 + 3 * l as u64;
-        bp.ln_1.forward(
-            params,
-            &mut a.ln_1,
-            &mut a.ln_1_mean,
-            &mut a.ln_1_rstd,
-            &a.x,
-        );
-        bp.qkv.forward(params, &mut a.qkv, &a.ln_1);
-        self.attention().forward(
-            &mut a.atty,
-            &mut a.att,
-            &mut a.att_drop,
-            &a.qkv,
-            key_mask,
+        let (drop_att, drop_proj, drop_mlp) = (
             self.dropout(mode, site),
+            self.dropout(mode, site + 1),
+            self.dropout(mode, site + 2),
         );
-        bp.proj.forward(params, &mut a.x_mid, &a.atty);
-        if let Some((d, key)) = self.dropout(mode, site + 1) {
-            d.forward(&mut a.x_mid, key, 0);
-        }
-        add_assign(&mut a.x_mid, &a.x);
-        bp.ln_2.forward(
-            params,
-            &mut a.ln_2,
-            &mut a.ln_2_mean,
-            &mut a.ln_2_rstd,
-            &a.x_mid,
-        );
-        bp.fc.forward(params, &mut a.fc, &a.ln_2);
-        relu_forward(&mut a.fc);
-        bp.fc_proj.forward(params, out, &a.fc);
-        if let Some((d, key)) = self.dropout(mode, site + 2) {
-            d.forward(out, key, 0);
-        }
-        add_assign(out, &a.x_mid);
+        let w = |r: &std::ops::Range<usize>| &self.params[r.clone()];
+        let BlockActs {
+            x,
+            ln_1,
+            ln_1_mean,
+            ln_1_rstd,
+            qkv,
+            att,
+            att_drop,
+            atty,
+            x_mid,
+            ln_2,
+            ln_2_mean,
+            ln_2_rstd,
+            fc,
+        } = a;
+        let x: &[T] = x;
+        ln_1.par_chunks_mut(n * h)
+            .zip(ln_1_mean.par_chunks_mut(n).zip(ln_1_rstd.par_chunks_mut(n)))
+            .zip(qkv.par_chunks_mut(n * 3 * h))
+            .zip(
+                att.par_chunks_mut(spc * al)
+                    .zip(att_drop.par_chunks_mut(spc * al)),
+            )
+            .zip(atty.par_chunks_mut(n * h).zip(x_mid.par_chunks_mut(n * h)))
+            .zip(ln_2.par_chunks_mut(n * h))
+            .zip(ln_2_mean.par_chunks_mut(n).zip(ln_2_rstd.par_chunks_mut(n)))
+            .zip(fc.par_chunks_mut(n * 4 * h).zip(out.par_chunks_mut(n * h)))
+            .enumerate()
+            .for_each(
+                |(
+                    ci,
+                    (
+                        (
+                            (((((ln_1, (m1, r1)), qkv), (att, att_drop)), (atty, x_mid)), ln_2),
+                            (m2, r2),
+                        ),
+                        (fc, out),
+                    ),
+                )| {
+                    let tok0 = ci * n;
+                    let rows = m1.len();
+                    let xs = &x[tok0 * h..(tok0 + rows) * h];
+                    let mask = &key_mask[tok0..tok0 + rows];
+                    let off = (tok0 * h) as u64;
+                    bp.ln_1
+                        .layer
+                        .forward_rows(ln_1, m1, r1, xs, w(&bp.ln_1.w), w(&bp.ln_1.b));
+                    bp.qkv
+                        .layer
+                        .forward_rows(qkv, ln_1, w(&bp.qkv.w), w(&bp.qkv.b));
+                    for s in 0..rows / t {
+                        attn.forward_seq(
+                            &mut atty[s * t * h..(s + 1) * t * h],
+                            &mut att[s * al..(s + 1) * al],
+                            &mut att_drop[s * al..(s + 1) * al],
+                            &qkv[s * t * 3 * h..(s + 1) * t * 3 * h],
+                            &mask[s * t..(s + 1) * t],
+                            drop_att,
+                            ci * spc + s,
+                        );
+                    }
+                    bp.proj
+                        .layer
+                        .forward_rows(x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
+                    dropout_add(x_mid, xs, drop_proj, off);
+                    bp.ln_2
+                        .layer
+                        .forward_rows(ln_2, m2, r2, x_mid, w(&bp.ln_2.w), w(&bp.ln_2.b));
+                    bp.fc.layer.forward_rows(fc, ln_2, w(&bp.fc.w), w(&bp.fc.b));
+                    for v in fc.iter_mut() {
+                        *v = v.max(T::ZERO);
+                    }
+                    bp.fc_proj
+                        .layer
+                        .forward_rows(out, fc, w(&bp.fc_proj.w), w(&bp.fc_proj.b));
+                    dropout_add(out, x_mid, drop_mlp, off);
+                },
+            );
     }
 
     /// Masked action MSE of the last forward against `batch.actions`; also seeds the backward
@@ -349,7 +420,10 @@ impl<T: Scalar> DecisionTransformer<T> {
     }
 
     /// Backward of one block: `ws.dres` holds ∂L/∂(block output) on entry and ∂L/∂(block input)
-    /// on exit.
+    /// on exit. Input gradients, softmax backward and LayerNorm backward run fused per chunk of
+    /// sequences (as [`Self::block_forward`]); bias and LayerNorm parameter gradients are
+    /// per-chunk partials added in chunk order; the four weight gradients `dW += dYᵀ·X` follow
+    /// as whole-batch GEMMs over the kept `dY` buffers.
     fn block_backward(
         &self,
         bp: &BlockParams,
@@ -358,54 +432,155 @@ impl<T: Scalar> DecisionTransformer<T> {
         grads: &mut [T],
         mode: Mode,
     ) {
-        let params = &self.params;
+        let (h, t) = (self.config.hidden, self.config.seq_len());
+        let attn = self.attention();
+        let al = attn.att_len();
+        let spc = chunk_seqs(ws.rows, t);
+        let n = spc * t;
         let site = 1 + 3 * l as u64;
-        let a = &ws.blocks[l];
-        // MLP branch — forward: out = x_mid + drop(fc_proj(relu(fc(ln_2(x_mid)))))
-        ws.dbranch.copy_from_slice(&ws.dres);
-        if let Some((d, key)) = self.dropout(mode, site + 2) {
-            d.backward(&mut ws.dbranch, key, 0);
-        }
-        bp.fc_proj
-            .backward(params, grads, Some(&mut ws.dfc), &ws.dbranch, &a.fc);
-        relu_backward(&mut ws.dfc, &a.fc);
-        bp.fc
-            .backward(params, grads, Some(&mut ws.dbranch), &ws.dfc, &a.ln_2);
-        bp.ln_2.backward(
-            params,
-            grads,
-            &mut ws.dres,
-            &ws.dbranch,
-            &a.x_mid,
-            &a.ln_2_mean,
-            &a.ln_2_rstd,
-        );
-        // attention branch — forward: x_mid = x + drop(proj(attn(qkv(ln_1(x)))))
-        ws.dbranch.copy_from_slice(&ws.dres);
-        if let Some((d, key)) = self.dropout(mode, site + 1) {
-            d.backward(&mut ws.dbranch, key, 0);
-        }
-        bp.proj
-            .backward(params, grads, Some(&mut ws.datty), &ws.dbranch, &a.atty);
-        self.attention().backward(
-            &mut ws.dqkv,
-            &mut ws.datt,
-            &ws.datty,
-            &a.qkv,
-            &a.att,
-            &a.att_drop,
+        let (drop_att, drop_proj, drop_mlp) = (
             self.dropout(mode, site),
+            self.dropout(mode, site + 1),
+            self.dropout(mode, site + 2),
         );
-        bp.qkv
-            .backward(params, grads, Some(&mut ws.dbranch), &ws.dqkv, &a.ln_1);
-        bp.ln_1.backward(
-            params,
-            grads,
-            &mut ws.dres,
-            &ws.dbranch,
-            &a.x,
-            &a.ln_1_mean,
-            &a.ln_1_rstd,
+        let w = |r: &std::ops::Range<usize>| &self.params[r.clone()];
+        let a = &ws.blocks[l];
+        // partial layout: ln_1 (w, b) | qkv.b | proj.b | ln_2 (w, b) | fc.b | fc_proj.b
+        let part_len = 13 * h;
+        let partials: Vec<Vec<T>> = ws
+            .dres
+            .par_chunks_mut(n * h)
+            .zip(
+                ws.dmlp
+                    .par_chunks_mut(n * h)
+                    .zip(ws.dattn.par_chunks_mut(n * h)),
+            )
+            .zip(
+                ws.dbranch
+                    .par_chunks_mut(n * h)
+                    .zip(ws.datty.par_chunks_mut(n * h)),
+            )
+            .zip(
+                ws.dqkv
+                    .par_chunks_mut(n * 3 * h)
+                    .zip(ws.datt.par_chunks_mut(spc * al)),
+            )
+            .zip(ws.dfc.par_chunks_mut(n * 4 * h))
+            .enumerate()
+            .map(
+                |(ci, ((((dres, (dmlp, dattn)), (dln, datty)), (dqkv, datt)), dfc))| {
+                    let tok0 = ci * n;
+                    let rows = dres.len() / h;
+                    let off = (tok0 * h) as u64;
+                    let mut part = vec![T::ZERO; part_len];
+                    let (p_ln1, rest) = part.split_at_mut(2 * h);
+                    let (p_qkv, rest) = rest.split_at_mut(3 * h);
+                    let (p_proj, rest) = rest.split_at_mut(h);
+                    let (p_ln2, rest) = rest.split_at_mut(2 * h);
+                    let (p_fc, p_fc_proj) = rest.split_at_mut(4 * h);
+                    // MLP branch — forward: out = x_mid + drop(fc_proj(relu(fc(ln_2(x_mid)))))
+                    dmlp.copy_from_slice(dres);
+                    if let Some((d, key)) = drop_mlp {
+                        d.apply(dmlp, key, off);
+                    }
+                    col_sum_seq(p_fc_proj, dmlp, h);
+                    bp.fc_proj
+                        .layer
+                        .input_grad_rows(dfc, dmlp, w(&bp.fc_proj.w));
+                    for (d, &y) in dfc.iter_mut().zip(rows_of(&a.fc, tok0, rows, 4 * h)) {
+                        if y <= T::ZERO {
+                            *d = T::ZERO;
+                        }
+                    }
+                    col_sum_seq(p_fc, dfc, 4 * h);
+                    bp.fc.layer.input_grad_rows(dln, dfc, w(&bp.fc.w));
+                    let (pw, pb) = p_ln2.split_at_mut(h);
+                    bp.ln_2.layer.backward_rows(
+                        dres,
+                        pw,
+                        pb,
+                        dln,
+                        rows_of(&a.x_mid, tok0, rows, h),
+                        w(&bp.ln_2.w),
+                        rows_of(&a.ln_2_mean, tok0, rows, 1),
+                        rows_of(&a.ln_2_rstd, tok0, rows, 1),
+                    );
+                    // attention branch — forward: x_mid = x + drop(proj(attn(qkv(ln_1(x)))))
+                    dattn.copy_from_slice(dres);
+                    if let Some((d, key)) = drop_proj {
+                        d.apply(dattn, key, off);
+                    }
+                    col_sum_seq(p_proj, dattn, h);
+                    bp.proj.layer.input_grad_rows(datty, dattn, w(&bp.proj.w));
+                    let (qkv, att) = (rows_of(&a.qkv, tok0, rows, 3 * h), &a.att[ci * spc * al..]);
+                    let att_drop = &a.att_drop[ci * spc * al..];
+                    for s in 0..rows / t {
+                        let (sq, sa) = (s * t * 3 * h..(s + 1) * t * 3 * h, s * al..(s + 1) * al);
+                        attn.backward_seq(
+                            &mut dqkv[sq.clone()],
+                            &mut datt[sa.clone()],
+                            &datty[s * t * h..(s + 1) * t * h],
+                            &qkv[sq],
+                            &att[sa.clone()],
+                            &att_drop[sa],
+                            drop_att,
+                            ci * spc + s,
+                        );
+                    }
+                    col_sum_seq(p_qkv, dqkv, 3 * h);
+                    bp.qkv.layer.input_grad_rows(dln, dqkv, w(&bp.qkv.w));
+                    let (pw, pb) = p_ln1.split_at_mut(h);
+                    bp.ln_1.layer.backward_rows(
+                        dres,
+                        pw,
+                        pb,
+                        dln,
+                        rows_of(&a.x, tok0, rows, h),
+                        w(&bp.ln_1.w),
+                        rows_of(&a.ln_1_mean, tok0, rows, 1),
+                        rows_of(&a.ln_1_rstd, tok0, rows, 1),
+                    );
+                    part
+                },
+            )
+            .collect();
+        let targets = [
+            &bp.ln_1.w,
+            &bp.ln_1.b,
+            &bp.qkv.b,
+            &bp.proj.b,
+            &bp.ln_2.w,
+            &bp.ln_2.b,
+            &bp.fc.b,
+            &bp.fc_proj.b,
+        ];
+        for part in &partials {
+            let mut at = 0;
+            for r in targets {
+                for (g, &p) in grads[r.clone()].iter_mut().zip(&part[at..at + r.len()]) {
+                    *g += p;
+                }
+                at += r.len();
+            }
+        }
+        let nt = ws.rows * t;
+        gemm_atb_acc(
+            &mut grads[bp.fc_proj.w.clone()],
+            &ws.dmlp,
+            &a.fc,
+            nt,
+            h,
+            4 * h,
+        );
+        gemm_atb_acc(&mut grads[bp.fc.w.clone()], &ws.dfc, &a.ln_2, nt, 4 * h, h);
+        gemm_atb_acc(&mut grads[bp.proj.w.clone()], &ws.dattn, &a.atty, nt, h, h);
+        gemm_atb_acc(
+            &mut grads[bp.qkv.w.clone()],
+            &ws.dqkv,
+            &a.ln_1,
+            nt,
+            3 * h,
+            h,
         );
     }
 }

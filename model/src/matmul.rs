@@ -28,28 +28,19 @@ pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, 
     MatMut::from_row_major_slice_mut(s, rows, cols)
 }
 
-/// `out[m×n] (=|+=) a[m×k] · bᵀ` with `b` stored `[n×k]`: the Linear forward `x·Wᵀ`.
-pub fn gemm_abt<T: Scalar>(
-    out: &mut [T],
-    acc: Accum,
-    a: &[T],
-    b: &[T],
-    m: usize,
-    k: usize,
-    n: usize,
-) {
-    assert!(
-        out.len() == m * n && a.len() == m * k && b.len() == n * k,
-        "gemm_abt shapes"
-    );
-    let rows = chunk_rows(m);
+/// `out[r×n] (=|+=) a[r×k] · bᵀ` with `b` stored `[n×k]` (the Linear forward `x·Wᵀ`) on
+/// `r = a.len() / k` rows with `Par::Seq`: callers parallelise over row chunks themselves.
+pub fn gemm_abt_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+    let r = a.len() / k.max(1);
     let bt = view(b, n, k).transpose();
-    out.par_chunks_mut(rows * n)
-        .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| {
-            let r = a.len() / k.max(1);
-            matmul(view_mut(o, r, n), acc, view(a, r, k), bt, T::ONE, Par::Seq);
-        });
+    matmul(
+        view_mut(out, r, n),
+        acc,
+        view(a, r, k),
+        bt,
+        T::ONE,
+        Par::Seq,
+    );
 }
 
 /// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
@@ -67,13 +58,22 @@ pub fn gemm_ab<T: Scalar>(
         "gemm_ab shapes"
     );
     let rows = chunk_rows(m);
-    let b = view(b, k, n);
     out.par_chunks_mut(rows * n)
         .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| {
-            let r = a.len() / k.max(1);
-            matmul(view_mut(o, r, n), acc, view(a, r, k), b, T::ONE, Par::Seq);
-        });
+        .for_each(|(o, a)| gemm_ab_seq(o, acc, a, b, k, n));
+}
+
+/// Sequential [`gemm_ab`] (`Par::Seq`) on `a.len() / k` rows.
+pub fn gemm_ab_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+    let r = a.len() / k.max(1);
+    matmul(
+        view_mut(out, r, n),
+        acc,
+        view(a, r, k),
+        view(b, k, n),
+        T::ONE,
+        Par::Seq,
+    );
 }
 
 /// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
@@ -92,6 +92,15 @@ pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usi
         let lhs = a.subcols(i * per, r).transpose();
         matmul(view_mut(o, r, k), Accum::Add, lhs, b, T::ONE, Par::Seq);
     });
+}
+
+/// Sequential column sums `out[n] += Σ_rows a[rows×n]` in row order (a chunk's bias gradient).
+pub fn col_sum_seq<T: Scalar>(out: &mut [T], a: &[T], n: usize) {
+    for row in a.chunks_exact(n) {
+        for (d, &v) in out.iter_mut().zip(row) {
+            *d += v;
+        }
+    }
 }
 
 /// Column sums `out[n] += Σ_rows a[rows×n]` (bias gradients), in a fixed row order.
@@ -152,7 +161,7 @@ mod tests {
     ];
 
     #[test]
-    fn gemm_abt_matches_naive_replace_and_add() {
+    fn gemm_abt_seq_matches_naive_replace_and_add() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for (m, k, n) in SHAPES {
             let a = rand_vec(&mut rng, m * k);
@@ -160,10 +169,10 @@ mod tests {
             let c0 = rand_vec(&mut rng, m * n);
             let want = naive(m, n, k, |i, p| a[i * k + p], |p, j| b[j * k + p]);
             let mut out = c0.clone();
-            gemm_abt(&mut out, Accum::Replace, &a, &b, m, k, n);
+            gemm_abt_seq(&mut out, Accum::Replace, &a, &b, k, n);
             assert_close(&out, &want);
             let mut out = c0.clone();
-            gemm_abt(&mut out, Accum::Add, &a, &b, m, k, n);
+            gemm_abt_seq(&mut out, Accum::Add, &a, &b, k, n);
             let want_add: Vec<f64> = want.iter().zip(&c0).map(|(w, c)| w + c).collect();
             assert_close(&out, &want_add);
         }

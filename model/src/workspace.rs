@@ -79,6 +79,11 @@ pub struct Workspace<T> {
     pub dres: Vec<T>,
     /// `[N × H]` gradient of a branch (scratch).
     pub dbranch: Vec<T>,
+    /// `[N × H]` gradient of the MLP output projection's output (after dropout backward), kept
+    /// for its weight gradient.
+    pub dmlp: Vec<T>,
+    /// `[N × H]` gradient of the attention output projection's output, kept likewise.
+    pub dattn: Vec<T>,
     /// `[N × H]` gradient of the attention output (scratch).
     pub datty: Vec<T>,
     /// `[N × 3H]` gradient of q, k, v.
@@ -138,6 +143,8 @@ impl<T: Scalar> Workspace<T> {
             dpreds: z(rows * k * cfg.act_dim),
             dres: z(n * h),
             dbranch: z(n * h),
+            dmlp: z(n * h),
+            dattn: z(n * h),
             datty: z(n * h),
             dqkv: z(n * 3 * h),
             datt: z(att_len),

@@ -3,8 +3,9 @@
 //! Input is the fused projection `qkv [B·T × 3C]` (columns `q | k | v`, head `h` at columns
 //! `h·d..(h+1)·d` of each part); output `y [B·T × C]`. Scores are `QKᵀ/√d`; positions after the
 //! query are *replaced* by −1e4 (`torch.where(causal, w, masked_bias)`), then padded keys get
-//! −1e4 *added* (`(1 − mask)·(−10000)`). The finite constants keep a fully masked query row finite
-//! (uniform-ish softmax instead of NaN), exactly as in the reference. Heads are strided column
+//! −1e4 *added* (`(1 − mask)·(−10000)`). Those masked weights underflow to exactly 0, so the
+//! softmax here only visits the causal triangle and real keys (see `masked_softmax` for the one
+//! documented difference, on queries whose whole past is padding). Heads are strided column
 //! views, sequences run in parallel with rayon and faer is called with `Par::Seq` inside.
 
 use crate::layers::dropout::{Dropout, DropoutKey};
@@ -63,8 +64,7 @@ impl CausalSelfAttention {
 
     /// Forward. `key_mask [B·T]` is 1 for real tokens and 0 for padding; `att [B·att_len]`
     /// receives the softmax probabilities, `att_drop` (same length, training only) the
-    /// probabilities after dropout (same length as `att`, untouched in evaluation); `y [B·T × C]`
-    /// is overwritten.
+    /// probabilities after dropout (untouched in evaluation); `y [B·T × C]` is overwritten.
     pub fn forward<T: Scalar>(
         &self,
         y: &mut [T],
@@ -74,9 +74,7 @@ impl CausalSelfAttention {
         key_mask: &[T],
         drop: AttnDropout,
     ) {
-        let (t, c, nh) = (self.seq, self.dim, self.heads);
-        let d = c / nh;
-        let blk = self.block();
+        let (t, c) = (self.seq, self.dim);
         assert!(
             qkv.len() == y.len() * 3
                 && key_mask.len() * c == y.len()
@@ -84,46 +82,65 @@ impl CausalSelfAttention {
                 && att_drop.len() == att.len(),
             "attention shapes"
         );
-        let scale = T::from_f64(1.0 / (d as f64).sqrt());
         y.par_chunks_mut(t * c)
             .zip(att.par_chunks_mut(self.att_len()))
             .zip(att_drop.par_chunks_mut(self.att_len()))
             .zip(qkv.par_chunks(t * 3 * c).zip(key_mask.par_chunks(t)))
             .enumerate()
             .for_each(|(b, (((y, att), att_drop), (qkv, mask)))| {
-                for h in 0..nh {
-                    let p = &mut att[h * blk..h * blk + t * t];
-                    let q = head_ref(&qkv[h * d..], t, d, 3 * c);
-                    let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
-                    let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
-                    matmul(
-                        head_mut(p, t, t, t),
-                        Accum::Replace,
-                        q,
-                        k.transpose(),
-                        scale,
-                        Par::Seq,
-                    );
-                    masked_softmax(p, mask, t);
-                    let probs: &[T] = match drop {
-                        Some((dropout, key)) => {
-                            let pd = &mut att_drop[h * blk..h * blk + t * t];
-                            pd.copy_from_slice(p);
-                            dropout.forward(pd, key, ((b * nh + h) * blk) as u64);
-                            pd
-                        }
-                        None => p,
-                    };
-                    matmul(
-                        head_mut(&mut y[h * d..], t, d, c),
-                        Accum::Replace,
-                        head_ref(probs, t, t, t),
-                        v,
-                        T::ONE,
-                        Par::Seq,
-                    );
-                }
+                self.forward_seq(y, att, att_drop, qkv, mask, drop, b)
             });
+    }
+
+    /// Sequential forward of sequence number `b` (its dropout offsets depend on `b`): `y [T × C]`,
+    /// `att`/`att_drop` one `att_len` block, `qkv [T × 3C]`, `mask [T]`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn forward_seq<T: Scalar>(
+        &self,
+        y: &mut [T],
+        att: &mut [T],
+        att_drop: &mut [T],
+        qkv: &[T],
+        mask: &[T],
+        drop: AttnDropout,
+        b: usize,
+    ) {
+        let (t, c, nh) = (self.seq, self.dim, self.heads);
+        let d = c / nh;
+        let blk = self.block();
+        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        for h in 0..nh {
+            let p = &mut att[h * blk..h * blk + t * t];
+            let q = head_ref(&qkv[h * d..], t, d, 3 * c);
+            let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
+            let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
+            matmul(
+                head_mut(p, t, t, t),
+                Accum::Replace,
+                q,
+                k.transpose(),
+                scale,
+                Par::Seq,
+            );
+            masked_softmax(p, mask, t);
+            let probs: &[T] = match drop {
+                Some((dropout, key)) => {
+                    let pd = &mut att_drop[h * blk..h * blk + t * t];
+                    pd.copy_from_slice(p);
+                    dropout.apply(pd, key, ((b * nh + h) * blk) as u64);
+                    pd
+                }
+                None => p,
+            };
+            matmul(
+                head_mut(&mut y[h * d..], t, d, c),
+                Accum::Replace,
+                head_ref(probs, t, t, t),
+                v,
+                T::ONE,
+                Par::Seq,
+            );
+        }
     }
 
     /// Backward; `dqkv [B·T × 3C]` is overwritten, `datt [B·att_len]` is scratch. `drop` must be
@@ -139,10 +156,7 @@ impl CausalSelfAttention {
         att_drop: &[T],
         drop: AttnDropout,
     ) {
-        let (t, c, nh) = (self.seq, self.dim, self.heads);
-        let d = c / nh;
-        let blk = self.block();
-        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        let (t, c) = (self.seq, self.dim);
         dqkv.par_chunks_mut(t * 3 * c)
             .zip(datt.par_chunks_mut(self.att_len()))
             .zip(dy.par_chunks(t * c).zip(qkv.par_chunks(t * 3 * c)))
@@ -152,102 +166,131 @@ impl CausalSelfAttention {
             )
             .enumerate()
             .for_each(|(b, (((dqkv, datt), (dy, qkv)), (att, att_drop)))| {
-                for h in 0..nh {
-                    let p = &att[h * blk..h * blk + t * t];
-                    let probs = if drop.is_some() {
-                        &att_drop[h * blk..h * blk + t * t]
-                    } else {
-                        p
-                    };
-                    let dp = &mut datt[h * blk..h * blk + t * t];
-                    let q = head_ref(&qkv[h * d..], t, d, 3 * c);
-                    let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
-                    let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
-                    let dyh = head_ref(&dy[h * d..], t, d, c);
-                    // forward: y = probs · v
-                    matmul(
-                        head_mut(dp, t, t, t),
-                        Accum::Replace,
-                        dyh,
-                        v.transpose(),
-                        T::ONE,
-                        Par::Seq,
-                    );
-                    let pt = head_ref(probs, t, t, t).transpose();
-                    matmul(
-                        head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c),
-                        Accum::Replace,
-                        pt,
-                        dyh,
-                        T::ONE,
-                        Par::Seq,
-                    );
-                    if let Some((dropout, key)) = drop {
-                        dropout.backward(dp, key, ((b * nh + h) * blk) as u64);
-                    }
-                    softmax_backward(dp, p, t, scale);
-                    // forward: s = scale · q kᵀ (scale already folded into dp)
-                    let ds = head_ref(&*dp, t, t, t);
-                    matmul(
-                        head_mut(&mut dqkv[h * d..], t, d, 3 * c),
-                        Accum::Replace,
-                        ds,
-                        k,
-                        T::ONE,
-                        Par::Seq,
-                    );
-                    matmul(
-                        head_mut(&mut dqkv[c + h * d..], t, d, 3 * c),
-                        Accum::Replace,
-                        ds.transpose(),
-                        q,
-                        T::ONE,
-                        Par::Seq,
-                    );
-                }
+                self.backward_seq(dqkv, datt, dy, qkv, att, att_drop, drop, b)
             });
+    }
+
+    /// Sequential backward of sequence number `b`, the counterpart of [`Self::forward_seq`].
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn backward_seq<T: Scalar>(
+        &self,
+        dqkv: &mut [T],
+        datt: &mut [T],
+        dy: &[T],
+        qkv: &[T],
+        att: &[T],
+        att_drop: &[T],
+        drop: AttnDropout,
+        b: usize,
+    ) {
+        let (t, c, nh) = (self.seq, self.dim, self.heads);
+        let d = c / nh;
+        let blk = self.block();
+        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        for h in 0..nh {
+            let p = &att[h * blk..h * blk + t * t];
+            let probs = if drop.is_some() {
+                &att_drop[h * blk..h * blk + t * t]
+            } else {
+                p
+            };
+            let dp = &mut datt[h * blk..h * blk + t * t];
+            let q = head_ref(&qkv[h * d..], t, d, 3 * c);
+            let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
+            let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
+            let dyh = head_ref(&dy[h * d..], t, d, c);
+            // forward: y = probs · v
+            matmul(
+                head_mut(dp, t, t, t),
+                Accum::Replace,
+                dyh,
+                v.transpose(),
+                T::ONE,
+                Par::Seq,
+            );
+            let pt = head_ref(probs, t, t, t).transpose();
+            matmul(
+                head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c),
+                Accum::Replace,
+                pt,
+                dyh,
+                T::ONE,
+                Par::Seq,
+            );
+            if let Some((dropout, key)) = drop {
+                dropout.apply(dp, key, ((b * nh + h) * blk) as u64);
+            }
+            softmax_backward(dp, p, t, scale);
+            // forward: s = scale · q kᵀ (scale already folded into dp)
+            let ds = head_ref(&*dp, t, t, t);
+            matmul(
+                head_mut(&mut dqkv[h * d..], t, d, 3 * c),
+                Accum::Replace,
+                ds,
+                k,
+                T::ONE,
+                Par::Seq,
+            );
+            matmul(
+                head_mut(&mut dqkv[c + h * d..], t, d, 3 * c),
+                Accum::Replace,
+                ds.transpose(),
+                q,
+                T::ONE,
+                Par::Seq,
+            );
+        }
     }
 }
 
-/// Row-wise `softmax(where(j ≤ i, s, −1e4) + (1 − mask_j)·(−1e4))` in place on a `T×T` block.
+/// Row-wise masked softmax in place on a `T×T` score block, touching only the causal triangle.
+///
+/// Query `i` attends to the real keys `j ≤ i` (`mask_j > 0`); every other entry is set to exactly
+/// 0. This equals the reference's `softmax(where(j ≤ i, s, −1e4) + (1 − mask_j)·(−1e4))` in f32
+/// and f64 whenever the row has a real key, because those masked terms are `exp(≤ −1e4 + O(10))`,
+/// which underflows to 0 — so no `exp` is spent on them. A row whose causal past is all padding
+/// (a left-padded query) instead gets `softmax(s_j)` over all `j ≤ i`, the reference's weights on
+/// the causal part renormalised without its `O(e^{-|s|})` leak onto future keys. Such rows are
+/// padded positions: real queries give them zero weight and the loss masks them, so the choice
+/// only has to be finite and deterministic.
 fn masked_softmax<T: Scalar>(p: &mut [T], mask: &[T], t: usize) {
-    let big = T::from_f64(MASK_VALUE);
     for (i, row) in p.chunks_exact_mut(t).enumerate() {
+        let (past, future) = row.split_at_mut(i + 1);
+        future.fill(T::ZERO);
+        let keys = &mask[..=i];
+        let any_real = keys.iter().any(|&m| m > T::ZERO);
         let mut mx = T::from_f64(f64::MIN);
-        for (j, s) in row.iter_mut().enumerate() {
-            let causal = if j <= i { *s } else { big };
-            *s = causal + (T::ONE - mask[j]) * big;
-            mx = mx.max(*s);
+        for (&s, &m) in past.iter().zip(keys) {
+            if m > T::ZERO || !any_real {
+                mx = mx.max(s);
+            }
         }
         let mut sum = T::ZERO;
-        for s in row.iter_mut() {
-            // exp(−80) < 2e-35: flush instead of taking libm's slow underflow path
-            let d = *s - mx;
-            *s = if d < T::from_f64(-80.0) {
-                T::ZERO
+        for (s, &m) in past.iter_mut().zip(keys) {
+            *s = if m > T::ZERO || !any_real {
+                (*s - mx).exp()
             } else {
-                d.exp()
+                T::ZERO
             };
             sum += *s;
         }
         let inv = T::ONE / sum;
-        for s in row.iter_mut() {
+        for s in past.iter_mut() {
             *s *= inv;
         }
     }
 }
 
-/// In place `dp ← scale · [j ≤ i] · p ⊙ (dp − Σ_k p_k dp_k)`: softmax backward, with the
-/// positions replaced by the causal `where` receiving no gradient.
+/// In place `dp ← scale · p ⊙ (dp − Σ_k p_k dp_k)` on the causal triangle and 0 above it: softmax
+/// backward. Entries with `p = 0` (masked keys) get zero gradient, as in the reference.
 fn softmax_backward<T: Scalar>(dp: &mut [T], p: &[T], t: usize, scale: T) {
     for (i, (drow, prow)) in dp.chunks_exact_mut(t).zip(p.chunks_exact(t)).enumerate() {
-        let dot: T = drow.iter().zip(prow).map(|(&a, &b)| a * b).sum();
-        for (j, (d, &pv)) in drow.iter_mut().zip(prow).enumerate() {
-            *d = if j <= i {
-                scale * pv * (*d - dot)
-            } else {
-                T::ZERO
-            };
+        let (past, future) = drow.split_at_mut(i + 1);
+        future.fill(T::ZERO);
+        let prow = &prow[..=i];
+        let dot: T = past.iter().zip(prow).map(|(&a, &b)| a * b).sum();
+        for (d, &pv) in past.iter_mut().zip(prow) {
+            *d = scale * pv * (*d - dot);
         }
     }
 }
@@ -259,7 +302,9 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// Naive reference: explicit loops over (b, h, i, j) with the same mask semantics.
+    /// Naive reference: explicit loops over (b, h, i, j). Rows with a real key use the
+    /// reference's additive −1e4 masks verbatim; rows whose causal past is all padding use the
+    /// documented `softmax(s_j)` over `j ≤ i`.
     fn naive_attention(
         qkv: &[f64],
         mask: &[f64],
@@ -276,11 +321,17 @@ mod tests {
                     let at = |tok: usize, part: usize, e: usize| {
                         qkv[(bi * t + tok) * 3 * c + part * c + h * d + e]
                     };
+                    let any_real = (0..=i).any(|j| mask[bi * t + j] > 0.0);
                     let scores: Vec<f64> = (0..t)
                         .map(|j| {
                             let s = (0..d).map(|e| at(i, 0, e) * at(j, 1, e)).sum::<f64>()
                                 / (d as f64).sqrt();
-                            (if j <= i { s } else { -1e4 }) + (1.0 - mask[bi * t + j]) * -1e4
+                            match (any_real, j <= i) {
+                                (true, true) => s + (1.0 - mask[bi * t + j]) * MASK_VALUE,
+                                (true, false) => MASK_VALUE + (1.0 - mask[bi * t + j]) * MASK_VALUE,
+                                (false, true) => s,
+                                (false, false) => f64::NEG_INFINITY,
+                            }
                         })
                         .collect();
                     let mx = scores.iter().cloned().fold(f64::MIN, f64::max);

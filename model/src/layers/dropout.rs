@@ -70,18 +70,27 @@ impl Dropout {
             offset.is_multiple_of(4),
             "dropout offset {offset} not a multiple of 4"
         );
+        x.par_chunks_mut(PAR_CHUNK)
+            .enumerate()
+            .for_each(|(c, xs)| self.apply(xs, key, offset + (c * PAR_CHUNK) as u64));
+    }
+
+    /// Sequential [`Self::forward`] (same mask, same `offset` rule), for callers that already run
+    /// one rayon task per row chunk.
+    pub(crate) fn apply<T: Scalar>(&self, x: &mut [T], key: DropoutKey, offset: u64) {
+        if self.is_identity() {
+            return;
+        }
+        debug_assert!(offset.is_multiple_of(4));
         let scale = T::from_f64(65536.0 / (65536.0 - self.threshold as f64));
         let th = self.threshold;
-        x.par_chunks_mut(PAR_CHUNK).enumerate().for_each(|(c, xs)| {
-            let base = offset + (c * PAR_CHUNK) as u64;
-            for (g, quad) in xs.chunks_mut(4).enumerate() {
-                let h = mix(key.0 ^ ((base >> 2) + g as u64));
-                for (lane, v) in quad.iter_mut().enumerate() {
-                    let u = ((h >> (16 * lane)) & 0xffff) as u32;
-                    *v = if u >= th { *v * scale } else { T::ZERO };
-                }
+        for (g, quad) in x.chunks_mut(4).enumerate() {
+            let h = mix(key.0 ^ ((offset >> 2) + g as u64));
+            for (lane, v) in quad.iter_mut().enumerate() {
+                let u = ((h >> (16 * lane)) & 0xffff) as u32;
+                *v = if u >= th { *v * scale } else { T::ZERO };
             }
-        });
+        }
     }
 
     /// Backward of [`Dropout::forward`]: the same diagonal map applied to the incoming gradient,

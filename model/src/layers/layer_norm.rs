@@ -40,23 +40,38 @@ impl LayerNorm {
             "layernorm shapes"
         );
         let chunk = chunk_rows(rows);
-        let inv_c = T::from_f64(1.0 / c as f64);
-        let eps = T::from_f64(LN_EPS);
         out.par_chunks_mut(chunk * c)
             .zip(inp.par_chunks(chunk * c))
             .zip(mean.par_chunks_mut(chunk).zip(rstd.par_chunks_mut(chunk)))
             .for_each(|((out, inp), (mean, rstd))| {
-                for (r, (y, x)) in out.chunks_exact_mut(c).zip(inp.chunks_exact(c)).enumerate() {
-                    let m = x.iter().copied().sum::<T>() * inv_c;
-                    let var = x.iter().map(|&v| (v - m) * (v - m)).sum::<T>() * inv_c;
-                    let s = T::ONE / (var + eps).sqrt();
-                    for (((y, &x), &w), &b) in y.iter_mut().zip(x).zip(weight).zip(bias) {
-                        *y = (x - m) * s * w + b;
-                    }
-                    mean[r] = m;
-                    rstd[r] = s;
-                }
+                self.forward_rows(out, mean, rstd, inp, weight, bias)
             });
+    }
+
+    /// Sequential [`Self::forward`] on a block of rows, for callers that already run one rayon
+    /// task per row chunk (the fused transformer block).
+    pub(crate) fn forward_rows<T: Scalar>(
+        &self,
+        out: &mut [T],
+        mean: &mut [T],
+        rstd: &mut [T],
+        inp: &[T],
+        weight: &[T],
+        bias: &[T],
+    ) {
+        let c = self.dim;
+        let inv_c = T::from_f64(1.0 / c as f64);
+        let eps = T::from_f64(LN_EPS);
+        for (r, (y, x)) in out.chunks_exact_mut(c).zip(inp.chunks_exact(c)).enumerate() {
+            let m = x.iter().copied().sum::<T>() * inv_c;
+            let var = x.iter().map(|&v| (v - m) * (v - m)).sum::<T>() * inv_c;
+            let s = T::ONE / (var + eps).sqrt();
+            for (((y, &x), &w), &b) in y.iter_mut().zip(x).zip(weight).zip(bias) {
+                *y = (x - m) * s * w + b;
+            }
+            mean[r] = m;
+            rstd[r] = s;
+        }
     }
 
     /// Backward: `dinp += ∂`, `dweight += Σ dout·x̂`, `dbias += Σ dout` (llm.c `layernorm_backward`).
@@ -80,7 +95,6 @@ impl LayerNorm {
             "layernorm backward shapes"
         );
         let chunk = chunk_rows(rows);
-        let inv_c = T::from_f64(1.0 / c as f64);
         let partials: Vec<Vec<T>> = dinp
             .par_chunks_mut(chunk * c)
             .zip(dout.par_chunks(chunk * c))
@@ -89,31 +103,7 @@ impl LayerNorm {
             .map(|(((dx, dy), x), (mean, rstd))| {
                 let mut part = vec![T::ZERO; 2 * c];
                 let (pw, pb) = part.split_at_mut(c);
-                for (r, ((dx, dy), x)) in dx
-                    .chunks_exact_mut(c)
-                    .zip(dy.chunks_exact(c))
-                    .zip(x.chunks_exact(c))
-                    .enumerate()
-                {
-                    let (m, s) = (mean[r], rstd[r]);
-                    let mut dnorm_mean = T::ZERO;
-                    let mut dnorm_norm_mean = T::ZERO;
-                    for j in 0..c {
-                        let norm = (x[j] - m) * s;
-                        let dnorm = weight[j] * dy[j];
-                        dnorm_mean += dnorm;
-                        dnorm_norm_mean += dnorm * norm;
-                        pb[j] += dy[j];
-                        pw[j] += norm * dy[j];
-                    }
-                    dnorm_mean *= inv_c;
-                    dnorm_norm_mean *= inv_c;
-                    for j in 0..c {
-                        let norm = (x[j] - m) * s;
-                        let dnorm = weight[j] * dy[j];
-                        dx[j] += (dnorm - dnorm_mean - norm * dnorm_norm_mean) * s;
-                    }
-                }
+                self.backward_rows(dx, pw, pb, dy, x, weight, mean, rstd);
                 part
             })
             .collect();
@@ -123,6 +113,50 @@ impl LayerNorm {
             }
             for (d, p) in dbias.iter_mut().zip(&part[c..]) {
                 *d += *p;
+            }
+        }
+    }
+
+    /// Sequential [`Self::backward`] on a block of rows: `dinp +=`, and the block's parameter
+    /// gradients accumulated into `dweight`/`dbias` (a per-chunk partial in parallel callers).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn backward_rows<T: Scalar>(
+        &self,
+        dinp: &mut [T],
+        dweight: &mut [T],
+        dbias: &mut [T],
+        dout: &[T],
+        inp: &[T],
+        weight: &[T],
+        mean: &[T],
+        rstd: &[T],
+    ) {
+        let c = self.dim;
+        let inv_c = T::from_f64(1.0 / c as f64);
+        let (pw, pb) = (&mut dweight[..c], &mut dbias[..c]);
+        for (r, ((dx, dy), x)) in dinp
+            .chunks_exact_mut(c)
+            .zip(dout.chunks_exact(c))
+            .zip(inp.chunks_exact(c))
+            .enumerate()
+        {
+            let (m, s) = (mean[r], rstd[r]);
+            let mut dnorm_mean = T::ZERO;
+            let mut dnorm_norm_mean = T::ZERO;
+            for j in 0..c {
+                let norm = (x[j] - m) * s;
+                let dnorm = weight[j] * dy[j];
+                dnorm_mean += dnorm;
+                dnorm_norm_mean += dnorm * norm;
+                pb[j] += dy[j];
+                pw[j] += norm * dy[j];
+            }
+            dnorm_mean *= inv_c;
+            dnorm_norm_mean *= inv_c;
+            for j in 0..c {
+                let norm = (x[j] - m) * s;
+                let dnorm = weight[j] * dy[j];
+                dx[j] += (dnorm - dnorm_mean - norm * dnorm_norm_mean) * s;
             }
         }
     }

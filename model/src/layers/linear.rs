@@ -4,7 +4,7 @@
 //! memory: parameters, gradients and activations are slices supplied by the caller (the DT's
 //! flat parameter buffer, or a standalone MLP such as SAC's).
 
-use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_abt, gemm_atb_acc};
+use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_ab_seq, gemm_abt_seq, gemm_atb_acc};
 use crate::scalar::Scalar;
 use faer::Accum;
 use rand::Rng;
@@ -42,11 +42,29 @@ impl Linear {
             weight.len() == o * i && bias.len() == o,
             "linear parameter shapes"
         );
-        out.par_chunks_mut(chunk_rows(rows) * o).for_each(|y| {
-            y.chunks_exact_mut(o)
-                .for_each(|row| row.copy_from_slice(bias))
-        });
-        gemm_abt(out, Accum::Add, inp, weight, rows, i, o);
+        out.par_chunks_mut(chunk_rows(rows) * o)
+            .zip(inp.par_chunks(chunk_rows(rows) * i))
+            .for_each(|(y, x)| self.forward_rows(y, x, weight, bias));
+    }
+
+    /// Sequential [`Self::forward`] on a block of rows (`Par::Seq` GEMM), for callers that
+    /// already run one rayon task per row chunk.
+    pub(crate) fn forward_rows<T: Scalar>(
+        &self,
+        out: &mut [T],
+        inp: &[T],
+        weight: &[T],
+        bias: &[T],
+    ) {
+        for row in out.chunks_exact_mut(self.out) {
+            row.copy_from_slice(bias);
+        }
+        gemm_abt_seq(out, Accum::Add, inp, weight, self.inp, self.out);
+    }
+
+    /// Sequential input gradient `dinp = dout·W` (overwritten) on a block of rows.
+    pub(crate) fn input_grad_rows<T: Scalar>(&self, dinp: &mut [T], dout: &[T], weight: &[T]) {
+        gemm_ab_seq(dinp, Accum::Replace, dout, weight, self.out, self.inp);
     }
 
     /// Backward: `dweight += doutᵀ·inp`, `dbias += Σ_rows dout`, and if given `dinp = dout·W`

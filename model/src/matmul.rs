@@ -18,6 +18,28 @@ pub fn chunk_rows(rows: usize) -> usize {
     rows.div_ceil(chunks).max(1)
 }
 
+/// Clears the upper halves of the vector registers (`vzeroupper`) after a faer product.
+///
+/// faer's hand-written AVX-512 micro-kernels return with dirty upper register state. The rest of
+/// this crate is compiled for baseline x86-64, i.e. legacy-SSE encodings, and every SSE
+/// instruction executed while the upper state is dirty pays a merge penalty: in `perf` the scalar
+/// loops after a GEMM (softmax, LayerNorm, glibc `expf`) showed up several times slower than
+/// their instruction count. Call this after every `matmul` whose caller then runs scalar code.
+#[inline]
+pub fn clear_upper_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked above), which is all `vzeroupper` needs.
+        unsafe { zero_upper() }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn zero_upper() {
+    std::arch::x86_64::_mm256_zeroupper();
+}
+
 /// Row-major view `[rows × cols]` of a slice.
 pub fn view<T: Scalar>(s: &[T], rows: usize, cols: usize) -> MatRef<'_, T> {
     MatRef::from_row_major_slice(s, rows, cols)
@@ -91,6 +113,7 @@ pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usi
         let r = o.len() / k.max(1);
         let lhs = a.subcols(i * per, r).transpose();
         matmul(view_mut(o, r, k), Accum::Add, lhs, b, T::ONE, Par::Seq);
+        clear_upper_state();
     });
 }
 

@@ -9,6 +9,7 @@
 //! views, sequences run in parallel with rayon and faer is called with `Par::Seq` inside.
 
 use crate::layers::dropout::{Dropout, DropoutKey};
+use crate::matmul::clear_upper_state;
 use crate::scalar::Scalar;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -122,6 +123,7 @@ impl CausalSelfAttention {
                 scale,
                 Par::Seq,
             );
+            clear_upper_state();
             masked_softmax(p, mask, t);
             let probs: &[T] = match drop {
                 Some((dropout, key)) => {
@@ -140,6 +142,7 @@ impl CausalSelfAttention {
                 T::ONE,
                 Par::Seq,
             );
+            clear_upper_state();
         }
     }
 
@@ -208,6 +211,7 @@ impl CausalSelfAttention {
                 T::ONE,
                 Par::Seq,
             );
+            clear_upper_state();
             let pt = head_ref(probs, t, t, t).transpose();
             matmul(
                 head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c),
@@ -217,6 +221,7 @@ impl CausalSelfAttention {
                 T::ONE,
                 Par::Seq,
             );
+            clear_upper_state();
             if let Some((dropout, key)) = drop {
                 dropout.apply(dp, key, ((b * nh + h) * blk) as u64);
             }
@@ -239,6 +244,7 @@ impl CausalSelfAttention {
                 T::ONE,
                 Par::Seq,
             );
+            clear_upper_state();
         }
     }
 }

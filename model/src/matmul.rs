@@ -18,6 +18,28 @@ pub fn chunk_rows(rows: usize) -> usize {
     rows.div_ceil(chunks).max(1)
 }
 
+/// Clears the upper halves of the vector registers (`vzeroupper`) after a faer product.
+///
+/// faer's hand-written AVX-512 micro-kernels return with dirty upper register state. The rest of
+/// this crate is compiled for baseline x86-64, i.e. legacy-SSE encodings, and every SSE
+/// instruction executed while the upper state is dirty pays a merge penalty: in `perf` the scalar
+/// loops after a GEMM (softmax, LayerNorm, glibc `expf`) showed up several times slower than
+/// their instruction count. Call this after every `matmul` whose caller then runs scalar code.
+#[inline]
+pub fn clear_upper_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked above), which is all `vzeroupper` needs.
+        unsafe { zero_upper() }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn zero_upper() {
+    std::arch::x86_64::_mm256_zeroupper();
+}
+
 /// Row-major view `[rows × cols]` of a slice.
 pub fn view<T: Scalar>(s: &[T], rows: usize, cols: usize) -> MatRef<'_, T> {
     MatRef::from_row_major_slice(s, rows, cols)
@@ -28,28 +50,19 @@ pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, 
     MatMut::from_row_major_slice_mut(s, rows, cols)
 }
 
-/// `out[m×n] (=|+=) a[m×k] · bᵀ` with `b` stored `[n×k]`: the Linear forward `x·Wᵀ`.
-pub fn gemm_abt<T: Scalar>(
-    out: &mut [T],
-    acc: Accum,
-    a: &[T],
-    b: &[T],
-    m: usize,
-    k: usize,
-    n: usize,
-) {
-    assert!(
-        out.len() == m * n && a.len() == m * k && b.len() == n * k,
-        "gemm_abt shapes"
-    );
-    let rows = chunk_rows(m);
+/// `out[r×n] (=|+=) a[r×k] · bᵀ` with `b` stored `[n×k]` (the Linear forward `x·Wᵀ`) on
+/// `r = a.len() / k` rows with `Par::Seq`: callers parallelise over row chunks themselves.
+pub fn gemm_abt_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+    let r = a.len() / k.max(1);
     let bt = view(b, n, k).transpose();
-    out.par_chunks_mut(rows * n)
-        .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| {
-            let r = a.len() / k.max(1);
-            matmul(view_mut(o, r, n), acc, view(a, r, k), bt, T::ONE, Par::Seq);
-        });
+    matmul(
+        view_mut(out, r, n),
+        acc,
+        view(a, r, k),
+        bt,
+        T::ONE,
+        Par::Seq,
+    );
 }
 
 /// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
@@ -67,13 +80,22 @@ pub fn gemm_ab<T: Scalar>(
         "gemm_ab shapes"
     );
     let rows = chunk_rows(m);
-    let b = view(b, k, n);
     out.par_chunks_mut(rows * n)
         .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| {
-            let r = a.len() / k.max(1);
-            matmul(view_mut(o, r, n), acc, view(a, r, k), b, T::ONE, Par::Seq);
-        });
+        .for_each(|(o, a)| gemm_ab_seq(o, acc, a, b, k, n));
+}
+
+/// Sequential [`gemm_ab`] (`Par::Seq`) on `a.len() / k` rows.
+pub fn gemm_ab_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+    let r = a.len() / k.max(1);
+    matmul(
+        view_mut(out, r, n),
+        acc,
+        view(a, r, k),
+        view(b, k, n),
+        T::ONE,
+        Par::Seq,
+    );
 }
 
 /// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
@@ -91,7 +113,17 @@ pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usi
         let r = o.len() / k.max(1);
         let lhs = a.subcols(i * per, r).transpose();
         matmul(view_mut(o, r, k), Accum::Add, lhs, b, T::ONE, Par::Seq);
+        clear_upper_state();
     });
+}
+
+/// Sequential column sums `out[n] += Σ_rows a[rows×n]` in row order (a chunk's bias gradient).
+pub fn col_sum_seq<T: Scalar>(out: &mut [T], a: &[T], n: usize) {
+    for row in a.chunks_exact(n) {
+        for (d, &v) in out.iter_mut().zip(row) {
+            *d += v;
+        }
+    }
 }
 
 /// Column sums `out[n] += Σ_rows a[rows×n]` (bias gradients), in a fixed row order.
@@ -152,7 +184,7 @@ mod tests {
     ];
 
     #[test]
-    fn gemm_abt_matches_naive_replace_and_add() {
+    fn gemm_abt_seq_matches_naive_replace_and_add() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for (m, k, n) in SHAPES {
             let a = rand_vec(&mut rng, m * k);
@@ -160,10 +192,10 @@ mod tests {
             let c0 = rand_vec(&mut rng, m * n);
             let want = naive(m, n, k, |i, p| a[i * k + p], |p, j| b[j * k + p]);
             let mut out = c0.clone();
-            gemm_abt(&mut out, Accum::Replace, &a, &b, m, k, n);
+            gemm_abt_seq(&mut out, Accum::Replace, &a, &b, k, n);
             assert_close(&out, &want);
             let mut out = c0.clone();
-            gemm_abt(&mut out, Accum::Add, &a, &b, m, k, n);
+            gemm_abt_seq(&mut out, Accum::Add, &a, &b, k, n);
             let want_add: Vec<f64> = want.iter().zip(&c0).map(|(w, c)| w + c).collect();
             assert_close(&out, &want_add);
         }

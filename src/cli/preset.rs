@@ -17,6 +17,8 @@ pub struct Preset {
     pub batch_per_task: usize,
     /// Warm-up steps.
     pub warmup: u64,
+    /// Learning rate for every method (None: the paper's rule, 1e-3 for L = 30, else 1e-4).
+    pub lr: Option<f64>,
     /// Embedding size H.
     pub hidden: usize,
     /// Transformer blocks.
@@ -47,6 +49,7 @@ impl Preset {
             steps_per_iter: 10,
             batch_per_task: 16,
             warmup: 10_000,
+            lr: None,
             hidden: 128,
             layers: 3,
             context: 20,
@@ -58,27 +61,29 @@ impl Preset {
         }
     }
 
-    /// A budget that shows the paper's ordering on maze2d in about a quarter of an hour on two
-    /// cores. What it cuts, relative to `paper`: the model (H = 64, 2 layers), the training
-    /// (300 iterations × 5 steps of 4 segments per task, warm-up 300 steps), the evaluation
-    /// episodes (10 per unseen task, 4 per seen task, curves every 50 iterations with 4) and the
-    /// seeds (1 and 6). The dataset and the prompts are the paper's.
+    /// A budget for about a quarter of an hour on two cores. What it cuts, relative to `paper`:
+    /// the model (H = 64, 2 layers, K = 10), the training (400 iterations × 5 steps of 8
+    /// segments per task, 2000 steps instead of 60 000, warm-up 300 steps, and the paper's
+    /// L = 30 learning rate 1e-3 for every method to make up for the short schedule), the
+    /// evaluation (10 episodes per unseen task, 4 per seen task, curves every 50 iterations
+    /// with 4) and the seeds (1 only). The dataset and the prompts are the paper's.
     pub fn quick() -> Self {
         Self {
             name: "quick",
             gen_episodes: 100,
-            iterations: Some(300),
+            iterations: Some(400),
             steps_per_iter: 5,
-            batch_per_task: 4,
+            batch_per_task: 8,
             warmup: 300,
+            lr: Some(1e-3),
             hidden: 64,
             layers: 2,
-            context: 20,
+            context: 10,
             eval_every: 50,
             curve_episodes: 4,
             test_episodes: 10,
             train_episodes: 4,
-            seeds: vec![1, 6],
+            seeds: vec![1],
         }
     }
 
@@ -92,6 +97,7 @@ impl Preset {
             steps_per_iter: 2,
             batch_per_task: 2,
             warmup: 10,
+            lr: None,
             hidden: 32,
             layers: 1,
             context: 10,

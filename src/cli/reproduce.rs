@@ -87,7 +87,7 @@ fn train_args(spec: &RunSpec, data: &Path, preset: &Preset) -> TrainArgs {
         steps_per_iter: preset.steps_per_iter,
         batch_per_task: preset.batch_per_task,
         seed: spec.seed,
-        lr: None,
+        lr: preset.lr,
         warmup: preset.warmup,
         hidden: preset.hidden,
         layers: preset.layers,

@@ -251,9 +251,8 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
         let scores = study.problem_mut(&args.env, &name);
         let label = match (ablation, spec.prompt_len) {
             (true, Some(len)) => {
-                for r in results.values() {
-                    scores.add_prompt_length(len, r);
-                }
+                // The ablation table is the paper's: unseen tasks only.
+                scores.add_prompt_length(len, &results["test"]);
                 format!("L = {len}")
             }
             _ => {

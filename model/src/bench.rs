@@ -87,7 +87,9 @@ pub fn bench_train(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
     record(cfg, rows, "train", 3.0 * forward_flops(cfg, rows), times)
 }
 
-/// Times `reps` eval-mode forward passes over `rows` contexts.
+/// Times `reps` eval-mode forward passes over `rows` contexts, as [`crate::Policy::act`] runs them
+/// ([`DecisionTransformer::forward_last`]). GFLOP/s still uses the full-forward count of the
+/// reference, so it is an effective rate.
 pub fn bench_infer(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -> BenchRecord {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).expect("valid bench config");
@@ -97,7 +99,7 @@ pub fn bench_infer(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
     for i in 0..warmup + reps {
         let t0 = Instant::now();
         model
-            .forward(&mut ws, &batch, Mode::Eval)
+            .forward_last(&mut ws, &batch)
             .expect("bench batch fits");
         if i >= warmup {
             times.push(t0.elapsed().as_secs_f64());

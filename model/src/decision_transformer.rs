@@ -58,6 +58,16 @@ fn chunk_seqs(rows: usize, t: usize) -> usize {
     target.min(half).max(4)
 }
 
+/// Contexts per task in [`DecisionTransformer::forward_last`]'s per-query tail; every GEMM there
+/// has exactly this many rows (zero-padded).
+pub(crate) const TAIL_ROWS: usize = 16;
+
+/// Scratch elements per tail row: residual, attention output, `x_mid`, LN output (`H` each),
+/// MLP hidden (`4H`), block output (`H`), head output (`A`), LN mean and rstd.
+pub(crate) fn tail_width(h: usize, act: usize) -> usize {
+    9 * h + act + 2
+}
+
 /// Rows `tok0..tok0 + rows` of a `[N × width]` buffer.
 fn rows_of<T>(buf: &[T], tok0: usize, rows: usize, width: usize) -> &[T] {
     &buf[tok0 * width..(tok0 + rows) * width]
@@ -126,6 +136,134 @@ impl<T: Scalar> DecisionTransformer<T> {
 
     /// Forward pass; predictions end in `ws.preds` (`[rows·K × A]`).
     pub fn forward(&self, ws: &mut Workspace<T>, batch: &Batch<T>, mode: Mode) -> Result<()> {
+        self.trunk(ws, batch, mode, self.config.layers)?;
+        let cfg = &self.config;
+        let (h, k, t, p) = (
+            cfg.hidden,
+            cfg.context,
+            cfg.seq_len(),
+            cfg.prompt.prompt_tokens(),
+        );
+        let (params, idx) = (&self.params, &self.index);
+        // read out at the state tokens
+        for r in 0..batch.rows {
+            for s in 0..k {
+                let src = state_token(r, s, t, p);
+                ws.state_tok[(r * k + s) * h..(r * k + s + 1) * h]
+                    .copy_from_slice(&ws.x_out[src * h..(src + 1) * h]);
+            }
+        }
+        idx.ln_f.forward(
+            params,
+            &mut ws.lnf,
+            &mut ws.lnf_mean,
+            &mut ws.lnf_rstd,
+            &ws.state_tok,
+        );
+        idx.predict_action.forward(params, &mut ws.preds, &ws.lnf);
+        ws.preds.iter_mut().for_each(|v| *v = v.tanh());
+        Ok(())
+    }
+
+    /// Evaluation forward computing only what [`crate::Policy::act`] returns: the action at each
+    /// row's last state token, written to `ws.last_preds` (`[rows × A]`), equal to the last step
+    /// of [`Self::forward`] in `Mode::Eval`. Causality makes the other positions of the last
+    /// block dead code for that output: it needs keys and values of every token but attention,
+    /// MLP and head for one query per row, which saves about a quarter of the FLOPs of a 3-layer
+    /// model. The workspace's backward caches are left inconsistent (no backward may follow).
+    pub fn forward_last(&self, ws: &mut Workspace<T>, batch: &Batch<T>) -> Result<()> {
+        let cfg = &self.config;
+        let last = cfg.layers - 1;
+        self.trunk(ws, batch, Mode::Eval, last)?;
+        let (h, k, t, p) = (
+            cfg.hidden,
+            cfg.context,
+            cfg.seq_len(),
+            cfg.prompt.prompt_tokens(),
+        );
+        let (params, idx) = (&self.params, &self.index);
+        let (bp, attn) = (&idx.blocks[last], self.attention());
+        let al = attn.att_len();
+        let qi = state_token(0, k - 1, t, p);
+        let a = &mut ws.blocks[last];
+        bp.ln_1.forward(
+            params,
+            &mut a.ln_1,
+            &mut a.ln_1_mean,
+            &mut a.ln_1_rstd,
+            &a.x,
+        );
+        bp.qkv.forward(params, &mut a.qkv, &a.ln_1);
+        let w = |r: &std::ops::Range<usize>| &params[r.clone()];
+        let act = cfg.act_dim;
+        let x: &[T] = &a.x;
+        let (qkv, mask) = (&a.qkv, &ws.key_mask);
+        ws.tail
+            .par_chunks_mut(TAIL_ROWS * tail_width(h, act))
+            .zip(ws.last_preds.par_chunks_mut(TAIL_ROWS * act))
+            .zip(a.att.par_chunks_mut(TAIL_ROWS * al))
+            .enumerate()
+            .for_each(|(ci, ((slab, preds), att))| {
+                let m = TAIL_ROWS * h;
+                let (resid, rest) = slab.split_at_mut(m);
+                let (atty, rest) = rest.split_at_mut(m);
+                let (x_mid, rest) = rest.split_at_mut(m);
+                let (ln, rest) = rest.split_at_mut(m);
+                let (fc, rest) = rest.split_at_mut(4 * m);
+                let (out, rest) = rest.split_at_mut(m);
+                let (pred, rest) = rest.split_at_mut(TAIL_ROWS * act);
+                let (mean, rstd) = rest.split_at_mut(TAIL_ROWS);
+                // padding rows stay zero: every GEMM here has TAIL_ROWS rows, so a context's
+                // result never depends on how many contexts share the call
+                resid.fill(T::ZERO);
+                atty.fill(T::ZERO);
+                let real = preds.len() / act;
+                for i in 0..real {
+                    let r = ci * TAIL_ROWS + i;
+                    let tok = r * t + qi;
+                    resid[i * h..(i + 1) * h].copy_from_slice(&x[tok * h..(tok + 1) * h]);
+                    attn.forward_query(
+                        &mut atty[i * h..(i + 1) * h],
+                        &mut att[i * al..(i + 1) * al],
+                        &qkv[r * t * 3 * h..(r + 1) * t * 3 * h],
+                        &mask[r * t..(r + 1) * t],
+                        qi,
+                    );
+                }
+                bp.proj
+                    .layer
+                    .forward_rows(x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
+                dropout_add(x_mid, resid, None, 0);
+                let ln_2 = &bp.ln_2;
+                ln_2.layer
+                    .forward_rows(ln, mean, rstd, x_mid, w(&ln_2.w), w(&ln_2.b));
+                bp.fc.layer.forward_rows(fc, ln, w(&bp.fc.w), w(&bp.fc.b));
+                fc.iter_mut().for_each(|v| *v = v.max(T::ZERO));
+                bp.fc_proj
+                    .layer
+                    .forward_rows(out, fc, w(&bp.fc_proj.w), w(&bp.fc_proj.b));
+                dropout_add(out, x_mid, None, 0);
+                let ln_f = &idx.ln_f;
+                ln_f.layer
+                    .forward_rows(ln, mean, rstd, out, w(&ln_f.w), w(&ln_f.b));
+                let head = &idx.predict_action;
+                head.layer.forward_rows(pred, ln, w(&head.w), w(&head.b));
+                for (o, &v) in preds.iter_mut().zip(pred.iter()) {
+                    *o = v.tanh();
+                }
+            });
+        Ok(())
+    }
+
+    /// Checks shapes, embeds the batch into `ws.blocks[0].x` and runs the first `layers` blocks
+    /// (block `l` writes block `l + 1`'s input, the last one `ws.x_out`).
+    fn trunk(
+        &self,
+        ws: &mut Workspace<T>,
+        batch: &Batch<T>,
+        mode: Mode,
+        layers: usize,
+    ) -> Result<()> {
         batch.validate(&self.config)?;
         if ws.rows != batch.rows || ws.seq != self.config.seq_len() {
             return Err(ModelError::Shape {
@@ -191,7 +329,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             d.forward(x0, key, 0);
         }
         // transformer blocks
-        for l in 0..cfg.layers {
+        for l in 0..layers {
             let (cur, next) = ws.blocks.split_at_mut(l + 1);
             let out = match next.first_mut() {
                 Some(b) => &mut b.x,
@@ -199,23 +337,6 @@ impl<T: Scalar> DecisionTransformer<T> {
             };
             self.block_forward(&idx.blocks[l], l, &mut cur[l], out, &ws.key_mask, mode);
         }
-        // read out at the state tokens
-        for r in 0..batch.rows {
-            for s in 0..k {
-                let src = state_token(r, s, t, p);
-                ws.state_tok[(r * k + s) * h..(r * k + s + 1) * h]
-                    .copy_from_slice(&ws.x_out[src * h..(src + 1) * h]);
-            }
-        }
-        idx.ln_f.forward(
-            params,
-            &mut ws.lnf,
-            &mut ws.lnf_mean,
-            &mut ws.lnf_rstd,
-            &ws.state_tok,
-        );
-        idx.predict_action.forward(params, &mut ws.preds, &ws.lnf);
-        ws.preds.iter_mut().for_each(|v| *v = v.tanh());
         Ok(())
     }
 
@@ -582,5 +703,42 @@ impl<T: Scalar> DecisionTransformer<T> {
             3 * h,
             h,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PromptKind;
+    use crate::synthetic::synthetic_batch;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn forward_last_equals_the_last_step_of_forward() {
+        for kind in [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 2 }] {
+            for layers in [1, 2] {
+                let cfg = ModelConfig::new(3, 2, 2)
+                    .hidden(8)
+                    .layers(layers)
+                    .heads(2)
+                    .context(4)
+                    .max_ep_len(40)
+                    .prompt(kind);
+                let mut rng = ChaCha8Rng::seed_from_u64(3);
+                let model = DecisionTransformer::<f64>::new(cfg.clone(), &mut rng).unwrap();
+                let batch = synthetic_batch(&cfg, 9, 3, &mut rng).cast::<f64>();
+                let mut ws = Workspace::new(&cfg, 9);
+                model.forward(&mut ws, &batch, Mode::Eval).unwrap();
+                let (k, a) = (cfg.context, cfg.act_dim);
+                let want: Vec<f64> = (0..9)
+                    .flat_map(|r| ws.preds[((r + 1) * k - 1) * a..(r + 1) * k * a].to_vec())
+                    .collect();
+                model.forward_last(&mut ws, &batch).unwrap();
+                for (g, w) in ws.last_preds.iter().zip(&want) {
+                    assert!((g - w).abs() < 1e-12, "{kind:?} L={layers}: {g} vs {w}");
+                }
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 use crate::batch::{Batch, PromptBatch};
 use crate::checkpoint::Checkpoint;
 use crate::data::StateStats;
-use crate::decision_transformer::{DecisionTransformer, Mode};
+use crate::decision_transformer::DecisionTransformer;
 use crate::error::{ModelError, Result};
 use crate::sampler::concat_prompts;
 use crate::trainer::TrainConfig;
@@ -62,8 +62,8 @@ impl Policy {
     }
 
     /// Left-pads every context to `K` (states and actions 0, RTG 0, timestep 0, mask 0 — kzl
-    /// `get_action`), runs one eval-mode forward and returns the action at each context's last
-    /// state token, `[contexts × A]`.
+    /// `get_action`), runs one eval-mode forward ([`DecisionTransformer::forward_last`]: only the
+    /// last state token is read out) and returns the action there for each context, `[contexts × A]`.
     pub fn act(&mut self, contexts: &[Context<'_>]) -> Result<Vec<f32>> {
         let cfg = &self.model.config;
         let (k, s, a, c) = (cfg.context, cfg.state_dim, cfg.act_dim, cfg.task_dim);
@@ -135,14 +135,8 @@ impl Policy {
             _ => Workspace::new(cfg, rows),
         };
         let ws = self.ws.insert(ws);
-        self.model.forward(ws, &b, Mode::Eval)?;
-        let out = (0..rows)
-            .flat_map(|r| {
-                ws.preds[((r + 1) * k - 1) * a..(r + 1) * k * a]
-                    .iter()
-                    .copied()
-            })
-            .collect();
+        self.model.forward_last(ws, &b)?;
+        let out = ws.last_preds.clone();
         Ok(out)
     }
 }

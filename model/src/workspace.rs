@@ -2,6 +2,7 @@
 //! step (fresh large buffers cost page faults that halve GEMM speed, `dt_facts.md` §8).
 
 use crate::config::ModelConfig;
+use crate::decision_transformer::{TAIL_ROWS, tail_width};
 use crate::layers::CausalSelfAttention;
 use crate::scalar::Scalar;
 
@@ -73,6 +74,10 @@ pub struct Workspace<T> {
     pub lnf_rstd: Vec<T>,
     /// `[rows·K × A]` tanh action predictions.
     pub preds: Vec<T>,
+    /// Scratch of `DecisionTransformer::forward_last`: `TAIL_ROWS` rows per chunk of contexts.
+    pub tail: Vec<T>,
+    /// `[rows × A]` actions at each row's last step from `DecisionTransformer::forward_last`.
+    pub last_preds: Vec<T>,
     /// `[rows·K × A]` gradient of the loss w.r.t. `preds`, then w.r.t. the head output.
     pub dpreds: Vec<T>,
     /// `[N × H]` gradient of the residual stream.
@@ -140,6 +145,8 @@ impl<T: Scalar> Workspace<T> {
             lnf_mean: z(rows * k),
             lnf_rstd: z(rows * k),
             preds: z(rows * k * cfg.act_dim),
+            tail: z(rows.div_ceil(TAIL_ROWS) * TAIL_ROWS * tail_width(h, cfg.act_dim)),
+            last_preds: z(rows * cfg.act_dim),
             dpreds: z(rows * k * cfg.act_dim),
             dres: z(n * h),
             dbranch: z(n * h),

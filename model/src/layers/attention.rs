@@ -146,6 +146,39 @@ impl CausalSelfAttention {
         }
     }
 
+    /// Evaluation output `y [C]` of query `i` alone in one sequence (`qkv [T × 3C]`, `mask [T]`),
+    /// equal to row `i` of [`Self::forward_seq`] without dropout; `scores` is scratch of at least
+    /// `i + 1` entries. Plain loops: one query row is too small for a GEMM call.
+    pub(crate) fn forward_query<T: Scalar>(
+        &self,
+        y: &mut [T],
+        scores: &mut [T],
+        qkv: &[T],
+        mask: &[T],
+        i: usize,
+    ) {
+        let (c, nh) = (self.dim, self.heads);
+        let d = c / nh;
+        let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        let past = &mut scores[..=i];
+        for h in 0..nh {
+            let q = &qkv[i * 3 * c + h * d..i * 3 * c + (h + 1) * d];
+            for (j, s) in past.iter_mut().enumerate() {
+                let kj = &qkv[j * 3 * c + c + h * d..j * 3 * c + c + (h + 1) * d];
+                *s = scale * q.iter().zip(kj).map(|(&a, &b)| a * b).sum::<T>();
+            }
+            softmax_past(past, &mask[..=i]);
+            let yh = &mut y[h * d..(h + 1) * d];
+            yh.fill(T::ZERO);
+            for (j, &pj) in past.iter().enumerate() {
+                let vj = &qkv[j * 3 * c + 2 * c + h * d..j * 3 * c + 2 * c + (h + 1) * d];
+                for (o, &v) in yh.iter_mut().zip(vj) {
+                    *o += pj * v;
+                }
+            }
+        }
+    }
+
     /// Backward; `dqkv [B·T × 3C]` is overwritten, `datt [B·att_len]` is scratch. `drop` must be
     /// the value given to the forward pass.
     #[allow(clippy::too_many_arguments)]
@@ -263,27 +296,32 @@ fn masked_softmax<T: Scalar>(p: &mut [T], mask: &[T], t: usize) {
     for (i, row) in p.chunks_exact_mut(t).enumerate() {
         let (past, future) = row.split_at_mut(i + 1);
         future.fill(T::ZERO);
-        let keys = &mask[..=i];
-        let any_real = keys.iter().any(|&m| m > T::ZERO);
-        let mut mx = T::from_f64(f64::MIN);
-        for (&s, &m) in past.iter().zip(keys) {
-            if m > T::ZERO || !any_real {
-                mx = mx.max(s);
-            }
+        softmax_past(past, &mask[..=i]);
+    }
+}
+
+/// One query's softmax over its causal scores `past` (keys `0..=i`, key mask `keys`), with the
+/// semantics of [`masked_softmax`].
+fn softmax_past<T: Scalar>(past: &mut [T], keys: &[T]) {
+    let any_real = keys.iter().any(|&m| m > T::ZERO);
+    let mut mx = T::from_f64(f64::MIN);
+    for (&s, &m) in past.iter().zip(keys) {
+        if m > T::ZERO || !any_real {
+            mx = mx.max(s);
         }
-        let mut sum = T::ZERO;
-        for (s, &m) in past.iter_mut().zip(keys) {
-            *s = if m > T::ZERO || !any_real {
-                (*s - mx).exp()
-            } else {
-                T::ZERO
-            };
-            sum += *s;
-        }
-        let inv = T::ONE / sum;
-        for s in past.iter_mut() {
-            *s *= inv;
-        }
+    }
+    let mut sum = T::ZERO;
+    for (s, &m) in past.iter_mut().zip(keys) {
+        *s = if m > T::ZERO || !any_real {
+            (*s - mx).exp()
+        } else {
+            T::ZERO
+        };
+        sum += *s;
+    }
+    let inv = T::ONE / sum;
+    for s in past.iter_mut() {
+        *s *= inv;
     }
 }
 

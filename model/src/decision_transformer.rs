@@ -13,12 +13,13 @@ use crate::config::ModelConfig;
 use crate::error::{ModelError, Result};
 use crate::layers::{AttnDropout, CausalSelfAttention, Dropout, DropoutKey};
 use crate::loss::masked_mse;
-use crate::matmul::{col_sum_seq, gemm_atb_acc};
+use crate::matmul::{col_sum_seq, gemm_abt_seq, gemm_atb_acc};
 use crate::params::{BlockParams, ParamIndex};
 use crate::prompt::{prompt_backward, prompt_forward};
 use crate::scalar::Scalar;
 use crate::tokens::{StepInputs, deinterleave, embed_steps, embed_steps_backward, interleave};
 use crate::workspace::{BlockActs, Workspace};
+use faer::Accum;
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -433,9 +434,11 @@ impl<T: Scalar> DecisionTransformer<T> {
                     bp.ln_2
                         .layer
                         .forward_rows(ln_2, m2, r2, x_mid, w(&bp.ln_2.w), w(&bp.ln_2.b));
-                    bp.fc.layer.forward_rows(fc, ln_2, w(&bp.fc.w), w(&bp.fc.b));
-                    for v in fc.iter_mut() {
-                        *v = v.max(T::ZERO);
+                    gemm_abt_seq(fc, Accum::Replace, ln_2, w(&bp.fc.w), h, 4 * h);
+                    for row in fc.chunks_exact_mut(4 * h) {
+                        for (v, &b) in row.iter_mut().zip(w(&bp.fc.b)) {
+                            *v = (*v + b).max(T::ZERO);
+                        }
                     }
                     bp.fc_proj
                         .layer
@@ -600,9 +603,9 @@ impl<T: Scalar> DecisionTransformer<T> {
                     let (p_ln2, rest) = rest.split_at_mut(2 * h);
                     let (p_fc, p_fc_proj) = rest.split_at_mut(4 * h);
                     // MLP branch — forward: out = x_mid + drop(fc_proj(relu(fc(ln_2(x_mid)))))
-                    dmlp.copy_from_slice(dres);
-                    if let Some((d, key)) = drop_mlp {
-                        d.apply(dmlp, key, off);
+                    match drop_mlp {
+                        Some((d, key)) => d.apply_from(dmlp, dres, key, off),
+                        None => dmlp.copy_from_slice(dres),
                     }
                     col_sum_seq(p_fc_proj, dmlp, h);
                     bp.fc_proj
@@ -627,9 +630,9 @@ impl<T: Scalar> DecisionTransformer<T> {
                         rows_of(&a.ln_2_rstd, tok0, rows, 1),
                     );
                     // attention branch — forward: x_mid = x + drop(proj(attn(qkv(ln_1(x)))))
-                    dattn.copy_from_slice(dres);
-                    if let Some((d, key)) = drop_proj {
-                        d.apply(dattn, key, off);
+                    match drop_proj {
+                        Some((d, key)) => d.apply_from(dattn, dres, key, off),
+                        None => dattn.copy_from_slice(dres),
                     }
                     col_sum_seq(p_proj, dattn, h);
                     bp.proj.layer.input_grad_rows(datty, dattn, w(&bp.proj.w));

@@ -93,6 +93,30 @@ impl Dropout {
         }
     }
 
+    /// `dst = drop(src)` with the mask of [`Self::apply`]: one pass instead of copy + apply.
+    pub(crate) fn apply_from<T: Scalar>(
+        &self,
+        dst: &mut [T],
+        src: &[T],
+        key: DropoutKey,
+        offset: u64,
+    ) {
+        if self.is_identity() {
+            dst.copy_from_slice(src);
+            return;
+        }
+        debug_assert!(offset.is_multiple_of(4));
+        let scale = T::from_f64(65536.0 / (65536.0 - self.threshold as f64));
+        let th = self.threshold;
+        for (g, (quad, sq)) in dst.chunks_mut(4).zip(src.chunks(4)).enumerate() {
+            let h = mix(key.0 ^ ((offset >> 2) + g as u64));
+            for (lane, (v, &s)) in quad.iter_mut().zip(sq).enumerate() {
+                let u = ((h >> (16 * lane)) & 0xffff) as u32;
+                *v = if u >= th { s * scale } else { T::ZERO };
+            }
+        }
+    }
+
     /// Backward of [`Dropout::forward`]: the same diagonal map applied to the incoming gradient,
     /// so it regenerates the identical mask from `(key, offset)`.
     pub fn backward<T: Scalar>(&self, dx: &mut [T], key: DropoutKey, offset: u64) {

@@ -63,8 +63,8 @@ impl LayerNorm {
         let inv_c = T::from_f64(1.0 / c as f64);
         let eps = T::from_f64(LN_EPS);
         for (r, (y, x)) in out.chunks_exact_mut(c).zip(inp.chunks_exact(c)).enumerate() {
-            let m = x.iter().copied().sum::<T>() * inv_c;
-            let var = x.iter().map(|&v| (v - m) * (v - m)).sum::<T>() * inv_c;
+            let m = lane_sum(x.iter().copied()) * inv_c;
+            let var = lane_sum(x.iter().map(|&v| (v - m) * (v - m))) * inv_c;
             let s = T::ONE / (var + eps).sqrt();
             for (((y, &x), &w), &b) in y.iter_mut().zip(x).zip(weight).zip(bias) {
                 *y = (x - m) * s * w + b;
@@ -141,18 +141,14 @@ impl LayerNorm {
             .enumerate()
         {
             let (m, s) = (mean[r], rstd[r]);
-            let mut dnorm_mean = T::ZERO;
-            let mut dnorm_norm_mean = T::ZERO;
             for j in 0..c {
                 let norm = (x[j] - m) * s;
-                let dnorm = weight[j] * dy[j];
-                dnorm_mean += dnorm;
-                dnorm_norm_mean += dnorm * norm;
                 pb[j] += dy[j];
                 pw[j] += norm * dy[j];
             }
-            dnorm_mean *= inv_c;
-            dnorm_norm_mean *= inv_c;
+            let dnorm_mean = lane_sum((0..c).map(|j| weight[j] * dy[j])) * inv_c;
+            let dnorm_norm_mean =
+                lane_sum((0..c).map(|j| weight[j] * dy[j] * ((x[j] - m) * s))) * inv_c;
             for j in 0..c {
                 let norm = (x[j] - m) * s;
                 let dnorm = weight[j] * dy[j];
@@ -160,6 +156,18 @@ impl LayerNorm {
             }
         }
     }
+}
+
+/// Sum with 8 interleaved accumulators, combined in a fixed order: the row reductions are
+/// latency-bound chains of dependent adds otherwise, and a fixed lane assignment keeps the result
+/// a function of the data only.
+#[inline]
+fn lane_sum<T: Scalar>(it: impl Iterator<Item = T>) -> T {
+    let mut acc = [T::ZERO; 8];
+    for (i, v) in it.enumerate() {
+        acc[i % 8] += v;
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 #[cfg(test)]

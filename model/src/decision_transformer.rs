@@ -611,10 +611,9 @@ impl<T: Scalar> DecisionTransformer<T> {
                     bp.fc_proj
                         .layer
                         .input_grad_rows(dfc, dmlp, w(&bp.fc_proj.w));
+                    // an unconditional select: a conditional store does not vectorise
                     for (d, &y) in dfc.iter_mut().zip(rows_of(&a.fc, tok0, rows, 4 * h)) {
-                        if y <= T::ZERO {
-                            *d = T::ZERO;
-                        }
+                        *d = if y > T::ZERO { *d } else { T::ZERO };
                     }
                     col_sum_seq(p_fc, dfc, 4 * h);
                     bp.fc.layer.input_grad_rows(dln, dfc, w(&bp.fc.w));

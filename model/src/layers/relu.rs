@@ -20,10 +20,9 @@ pub fn relu_backward<T: Scalar>(dout: &mut [T], out: &[T]) {
     dout.par_chunks_mut(PAR_CHUNK)
         .zip(out.par_chunks(PAR_CHUNK))
         .for_each(|(d, y)| {
+            // an unconditional select: a conditional store does not vectorise
             for (d, &y) in d.iter_mut().zip(y) {
-                if y <= T::ZERO {
-                    *d = T::ZERO;
-                }
+                *d = if y > T::ZERO { *d } else { T::ZERO };
             }
         });
 }

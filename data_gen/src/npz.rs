@@ -41,29 +41,26 @@ pub struct Array {
     pub data: ArrayData,
 }
 
-fn encode_npy(array: &Array) -> std::io::Result<Vec<u8>> {
+fn npy_bytes<T: npyz::AutoSerialize + Copy>(
+    shape: &[u64],
+    values: &[T],
+) -> std::io::Result<Vec<u8>> {
     let mut buf = Vec::new();
-    match &array.data {
-        ArrayData::F32(v) => {
-            let mut w = npyz::WriteOptions::<f32>::new()
-                .default_dtype()
-                .shape(&array.shape)
-                .writer(&mut buf)
-                .begin_nd()?;
-            w.extend(v.iter().copied())?;
-            w.finish()?;
-        }
-        ArrayData::Bool(v) => {
-            let mut w = npyz::WriteOptions::<bool>::new()
-                .default_dtype()
-                .shape(&array.shape)
-                .writer(&mut buf)
-                .begin_nd()?;
-            w.extend(v.iter().copied())?;
-            w.finish()?;
-        }
-    }
+    let mut w = npyz::WriteOptions::<T>::new()
+        .default_dtype()
+        .shape(shape)
+        .writer(&mut buf)
+        .begin_nd()?;
+    w.extend(values.iter().copied())?;
+    w.finish()?;
     Ok(buf)
+}
+
+fn encode_npy(array: &Array) -> std::io::Result<Vec<u8>> {
+    match &array.data {
+        ArrayData::F32(v) => npy_bytes(&array.shape, v),
+        ArrayData::Bool(v) => npy_bytes(&array.shape, v),
+    }
 }
 
 /// Encodes arrays as `.npz` bytes. `path` only names the file in errors.

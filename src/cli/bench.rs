@@ -4,10 +4,14 @@
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
-use physics_envs::{EnvOptions, VecEnv, problem};
+use data_gen::{Dataset, GenConfig, Quality, generate};
+use physics_envs::{EnvOptions, Split, VecEnv, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
+
+use super::eval_cmd::EvalInputs;
+use super::train::{TrainArgs, run_config};
 
 /// The benchmarks.
 #[derive(Debug, Subcommand)]
@@ -17,6 +21,36 @@ pub enum BenchCommand {
     /// One DT training step (forward + backward + clip + AdamW) and batched inference, at the
     /// configurations of `../shared/tools/torch_dt_bench.py`.
     Train(BenchTrainArgs),
+    /// A full batched zero-shot evaluation (every test task × episodes, model inference
+    /// included), in environment steps per second.
+    Eval(BenchEvalArgs),
+}
+
+/// Options of `mpdt bench eval`.
+#[derive(Debug, Args)]
+pub struct BenchEvalArgs {
+    /// Problem id.
+    #[arg(long = "env", default_value = "maze2d")]
+    env: String,
+    /// The DT variant (its weights are a fresh initialisation: throughput does not depend on
+    /// them, since every episode runs to the time limit on maze2d).
+    #[arg(long, default_value = "task-learned-dt")]
+    method: String,
+    /// Episodes per test task.
+    #[arg(long, default_value_t = 20)]
+    episodes: usize,
+    /// Embedding size H.
+    #[arg(long, default_value_t = 128)]
+    hidden: usize,
+    /// Transformer blocks.
+    #[arg(long, default_value_t = 3)]
+    layers: usize,
+    /// Context length K.
+    #[arg(long, default_value_t = 20)]
+    context: usize,
+    /// Print JSON only.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Options of `mpdt bench train`.
@@ -55,6 +89,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Env(args) => bench_env(args),
         BenchCommand::Train(args) => bench_train(args),
+        BenchCommand::Eval(args) => bench_eval(args),
     }
 }
 
@@ -139,6 +174,54 @@ fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
                 record.gflops
             );
         }
+    }
+    Ok(())
+}
+
+fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
+    // A small expert dataset supplies the score references, target returns and prompt sets.
+    let tmp = tempfile::tempdir()?;
+    let data = tmp.path().join("data");
+    let cfg = GenConfig::new(&args.env, Quality::Expert)
+        .episodes(3)
+        .random_episodes(3);
+    generate(&cfg, &data, &indicatif::ProgressBar::hidden())?;
+    let dataset = Dataset::open(&data)?;
+    let m = dataset.manifest();
+    let train_args = TrainArgs {
+        data: data.clone(),
+        method: args.method.clone(),
+        hidden: args.hidden,
+        layers: args.layers,
+        context: args.context,
+        ..TrainArgs::defaults(data.clone(), tmp.path().join("run"))
+    };
+    let run = run_config(&train_args, &dataset)?;
+    let model = model::DecisionTransformer::<f32>::new(
+        run.train.model.clone(),
+        &mut ChaCha8Rng::seed_from_u64(0),
+    )?;
+    let (tasks, stats) = dataset.training_set(run.state_stats)?;
+    drop(tasks);
+    let policy = model::Policy::new(model, stats, run.train.clone());
+    let trajectory = run.train.model.prompt.prompt_steps() > 0;
+    let inputs = EvalInputs::load(&dataset, Split::Test, trajectory)?;
+    let start = Instant::now();
+    let out = inputs.rollout(&m.problem, policy, args.episodes, 0)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let rate = out.env_steps as f64 / seconds;
+    let record = json!({"env": args.env, "method": args.method, "tasks": out.tasks.len(), "episodes_per_task": args.episodes, "env_steps": out.env_steps, "policy_calls": out.policy_calls, "seconds": seconds, "steps_per_sec": rate.round(), "ms_per_policy_call": 1e3 * seconds / out.policy_calls as f64});
+    if args.json {
+        println!("{record}");
+    } else {
+        println!(
+            "{}: {:.0} env steps/s over {} episodes ({} batched policy calls, {:.1} ms each)",
+            args.env,
+            rate,
+            out.tasks.len() * args.episodes,
+            out.policy_calls,
+            1e3 * seconds / out.policy_calls as f64
+        );
     }
     Ok(())
 }

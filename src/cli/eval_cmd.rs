@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use data_gen::Dataset;
 use eval::dt_policy::DtPolicy;
-use eval::{EvalResults, EvalTask, RolloutConfig, ScoreRefs, rollout};
+use eval::{EvalResults, EvalTask, RolloutConfig, RolloutOutput, ScoreRefs, rollout};
 use model::{Policy, TaskData};
 use physics_envs::{EnvOptions, Split};
 
@@ -93,7 +93,24 @@ impl EvalInputs {
         })
     }
 
-    /// Evaluates `policy`: `episodes` per task, all together, with evaluation seed `seed`.
+    /// Runs `policy` on the tasks: `episodes` per task, all together, with evaluation seed
+    /// `seed`.
+    pub fn rollout(
+        &self,
+        problem: &str,
+        policy: Policy,
+        episodes: usize,
+        seed: u64,
+    ) -> anyhow::Result<RolloutOutput> {
+        let problem = physics_envs::problem(problem)?;
+        let mut dt = DtPolicy::new(policy, &self.prompts, seed)?;
+        let config = RolloutConfig::new(seed)
+            .episodes_per_task(episodes)
+            .env_options(self.options);
+        Ok(rollout(problem.as_ref(), &self.tasks, &config, &mut dt)?)
+    }
+
+    /// Evaluates `policy` as [`Self::rollout`] runs it and scores the episodes.
     pub fn evaluate(
         &self,
         problem: &str,
@@ -101,12 +118,7 @@ impl EvalInputs {
         episodes: usize,
         seed: u64,
     ) -> anyhow::Result<EvalResults> {
-        let problem = physics_envs::problem(problem)?;
-        let mut dt = DtPolicy::new(policy, &self.prompts, seed)?;
-        let config = RolloutConfig::new(seed)
-            .episodes_per_task(episodes)
-            .env_options(self.options);
-        let output = rollout(problem.as_ref(), &self.tasks, &config, &mut dt)?;
+        let output = self.rollout(problem, policy, episodes, seed)?;
         Ok(EvalResults::new(&output, &self.tasks)?)
     }
 }

@@ -145,6 +145,21 @@ pub fn prompt_kind(method: &str, problem: &str, args: &TrainArgs) -> anyhow::Res
     })
 }
 
+impl TrainArgs {
+    /// The command's defaults for `data` and `out`, as clap would fill them.
+    pub fn defaults(data: PathBuf, out: PathBuf) -> Self {
+        let mut args = <Self as clap::FromArgMatches>::from_arg_matches(
+            &<Self as clap::Args>::augment_args(clap::Command::new("train"))
+                .no_binary_name(true)
+                .get_matches_from(["--data", "_", "--method", "dt", "--out", "_"]),
+        )
+        .expect("the defaults parse");
+        args.data = data;
+        args.out = out;
+        args
+    }
+}
+
 /// Builds the run configuration from the arguments and the dataset.
 pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConfig> {
     let m = dataset.manifest();

@@ -142,3 +142,155 @@ fn bench_env_prints_json() {
         assert!(v["steps_per_sec"].as_f64().unwrap() > 0.0);
     }
 }
+
+#[test]
+fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
+    let root = tempfile::tempdir().unwrap();
+    let data = root.path().join("maze");
+    let ok = mpdt(&[
+        "gen",
+        "--env",
+        "maze2d",
+        "--episodes",
+        "1",
+        "--prompt-episodes",
+        "1",
+        "--random-episodes",
+        "1",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let (d, run) = (data.to_str().unwrap(), root.path().join("run"));
+    let r = run.to_str().unwrap();
+    fails_with_one_line(
+        &["train", "--data", d, "--method", "bc", "--out", r],
+        "unknown method 'bc'",
+    );
+    fails_with_one_line(
+        &[
+            "train",
+            "--data",
+            d,
+            "--method",
+            "task-learned-dt",
+            "--prompt-len",
+            "7",
+            "--out",
+            r,
+        ],
+        "prompt_len",
+    );
+    fails_with_one_line(
+        &[
+            "train",
+            "--data",
+            d,
+            "--method",
+            "dt",
+            "--state-stats",
+            "some",
+            "--out",
+            r,
+        ],
+        "unknown --state-stats 'some'",
+    );
+    fails_with_one_line(
+        &[
+            "train",
+            "--data",
+            "/nonexistent/ds",
+            "--method",
+            "dt",
+            "--out",
+            r,
+        ],
+        "/nonexistent/ds/manifest.json",
+    );
+    let ok = mpdt(&[
+        "train",
+        "--data",
+        d,
+        "--method",
+        "dt",
+        "--iters",
+        "1",
+        "--steps-per-iter",
+        "1",
+        "--batch-per-task",
+        "1",
+        "--hidden",
+        "16",
+        "--layers",
+        "1",
+        "--out",
+        r,
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    fails_with_one_line(
+        &[
+            "train",
+            "--data",
+            d,
+            "--method",
+            "dt",
+            "--iters",
+            "1",
+            "--steps-per-iter",
+            "1",
+            "--batch-per-task",
+            "2",
+            "--hidden",
+            "16",
+            "--layers",
+            "1",
+            "--out",
+            r,
+        ],
+        "different settings",
+    );
+    fails_with_one_line(
+        &["eval", "--run", r, "--split", "val"],
+        "unknown split 'val'",
+    );
+    let ok = mpdt(&[
+        "eval",
+        "--run",
+        r,
+        "--split",
+        "test",
+        "--episodes",
+        "1",
+        "--json",
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert_eq!(v["split"], "test");
+    assert_eq!(v["per_task"].as_array().unwrap().len(), 5);
+    assert!(v["normalized_score_mean"].as_f64().unwrap().is_finite());
+    for key in [
+        "index",
+        "param",
+        "return_mean",
+        "normalized_score",
+        "success_rate",
+    ] {
+        assert!(
+            v["per_task"][0].get(key).is_some(),
+            "per_task entries carry '{key}'"
+        );
+    }
+    assert!(run.join("results.json").exists());
+    fails_with_one_line(
+        &[
+            "reproduce",
+            "--env",
+            "maze2d",
+            "--preset",
+            "huge",
+            "--out",
+            r,
+        ],
+        "unknown preset 'huge'",
+    );
+}

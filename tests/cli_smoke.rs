@@ -207,48 +207,15 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
         ],
         "/nonexistent/ds/manifest.json",
     );
-    let ok = mpdt(&[
-        "train",
-        "--data",
-        d,
-        "--method",
-        "dt",
-        "--iters",
-        "1",
-        "--steps-per-iter",
-        "1",
-        "--batch-per-task",
-        "1",
-        "--hidden",
-        "16",
-        "--layers",
-        "1",
-        "--out",
-        r,
-    ]);
+    let tiny = |batch: &'static str| -> Vec<&str> {
+        let mut args = vec!["train", "--data", d, "--method", "dt", "--iters", "1"];
+        args.extend(["--steps-per-iter", "1", "--hidden", "16", "--layers", "1"]);
+        args.extend(["--batch-per-task", batch, "--out", r]);
+        args
+    };
+    let ok = mpdt(&tiny("1"));
     assert!(ok.status.success(), "{}", stderr(&ok));
-    fails_with_one_line(
-        &[
-            "train",
-            "--data",
-            d,
-            "--method",
-            "dt",
-            "--iters",
-            "1",
-            "--steps-per-iter",
-            "1",
-            "--batch-per-task",
-            "2",
-            "--hidden",
-            "16",
-            "--layers",
-            "1",
-            "--out",
-            r,
-        ],
-        "different settings",
-    );
+    fails_with_one_line(&tiny("2"), "different settings");
     fails_with_one_line(
         &["eval", "--run", r, "--split", "val"],
         "unknown split 'val'",

@@ -43,6 +43,27 @@ pub struct Batch<T = f32> {
 }
 
 impl<T: Scalar> Batch<T> {
+    /// `rows` all-padding segments shaped for `cfg` (zeros, mask 0, no prompt): what the
+    /// sampler and the inference path fill in.
+    pub fn zeroed(cfg: &ModelConfig, rows: usize) -> Self {
+        let (k, s, a) = (cfg.context, cfg.state_dim, cfg.act_dim);
+        let task = if cfg.prompt.uses_task_param() {
+            rows * cfg.task_dim
+        } else {
+            0
+        };
+        Self {
+            rows,
+            states: vec![T::ZERO; rows * k * s],
+            actions: vec![T::ZERO; rows * k * a],
+            rtg: vec![T::ZERO; rows * k],
+            timesteps: vec![0; rows * k],
+            mask: vec![T::ZERO; rows * k],
+            task: vec![T::ZERO; task],
+            prompt: None,
+        }
+    }
+
     /// Converts the element type (f32 batches to f64 for gradient checks).
     pub fn cast<U: Scalar>(&self) -> Batch<U> {
         let c = |v: &[T]| {

@@ -69,20 +69,7 @@ impl Policy {
         let (k, s, a, c) = (cfg.context, cfg.state_dim, cfg.act_dim, cfg.task_dim);
         let rows = contexts.len();
         let use_task = cfg.prompt.uses_task_param();
-        let mut b = Batch {
-            rows,
-            states: vec![0.0; rows * k * s],
-            actions: vec![0.0; rows * k * a],
-            rtg: vec![0.0; rows * k],
-            timesteps: vec![0; rows * k],
-            mask: vec![0.0; rows * k],
-            task: if use_task {
-                vec![0.0; rows * c]
-            } else {
-                Vec::new()
-            },
-            prompt: None,
-        };
+        let mut b = Batch::zeroed(cfg, rows);
         let mut prompts = Vec::new();
         for (r, ctx) in contexts.iter().enumerate() {
             let n_all = ctx.rtg.len();

@@ -192,20 +192,7 @@ impl<'a> BatchSampler<'a> {
         );
         let rows = self.rows();
         let use_task = self.cfg.prompt.uses_task_param();
-        let mut b = Batch {
-            rows,
-            states: vec![0.0; rows * k * s],
-            actions: vec![0.0; rows * k * a],
-            rtg: vec![0.0; rows * k],
-            timesteps: vec![0; rows * k],
-            mask: vec![0.0; rows * k],
-            task: if use_task {
-                vec![0.0; rows * c]
-            } else {
-                Vec::new()
-            },
-            prompt: None,
-        };
+        let mut b = Batch::zeroed(&self.cfg, rows);
         let mut prompts = Vec::new();
         for (ti, task) in self.tasks.iter().enumerate() {
             let cum = &self.cum_len[ti];

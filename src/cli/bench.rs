@@ -201,8 +201,7 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
         run.train.model.clone(),
         &mut ChaCha8Rng::seed_from_u64(0),
     )?;
-    let (tasks, stats) = dataset.training_set(run.state_stats)?;
-    drop(tasks);
+    let (_, stats) = dataset.training_set(run.state_stats)?;
     let policy = model::Policy::new(model, stats, run.train.clone());
     let trajectory = run.train.model.prompt.prompt_steps() > 0;
     let inputs = EvalInputs::load(&dataset, Split::Test, trajectory)?;

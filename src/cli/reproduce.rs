@@ -76,13 +76,11 @@ fn timed<T>(
     Ok(out)
 }
 
+/// The training options of one run: the preset's settings over `mpdt train`'s defaults.
 fn train_args(spec: &RunSpec, data: &Path, preset: &Preset) -> TrainArgs {
     TrainArgs {
-        data: data.to_path_buf(),
         method: spec.method.id().to_string(),
         prompt_len: spec.prompt_len,
-        prompt_steps: None,
-        prompt_episodes: None,
         iters: preset.iterations,
         steps_per_iter: preset.steps_per_iter,
         batch_per_task: preset.batch_per_task,
@@ -91,14 +89,11 @@ fn train_args(spec: &RunSpec, data: &Path, preset: &Preset) -> TrainArgs {
         warmup: preset.warmup,
         hidden: preset.hidden,
         layers: preset.layers,
-        heads: 1,
         context: preset.context,
-        dropout: 0.1,
-        state_stats: "train-tasks".into(),
         checkpoint_every: preset.eval_every.max(1),
         eval_every: preset.eval_every,
         eval_episodes: preset.curve_episodes,
-        out: spec.dir.clone(),
+        ..TrainArgs::defaults(data.to_path_buf(), spec.dir.clone())
     }
 }
 

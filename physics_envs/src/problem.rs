@@ -4,6 +4,8 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use crate::tasks::ant_dir::AntDir;
+use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
 use crate::{Env, ProblemError};
 
@@ -157,11 +159,13 @@ pub trait Problem: Send + Sync {
 }
 
 /// The ids whose environments exist.
-pub const IMPLEMENTED: [&str; 1] = ["maze2d"];
+pub const IMPLEMENTED: [&str; 3] = ["cheetah-vel", "ant-dir", "maze2d"];
 
 /// Looks a problem up by id.
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
     match id {
+        "cheetah-vel" => Ok(Box::new(CheetahVel::load()?)),
+        "ant-dir" => Ok(Box::new(AntDir::load()?)),
         "maze2d" => Ok(Box::new(Maze2d::load()?)),
         known if PROBLEM_IDS.contains(&known) => Err(ProblemError::NotImplemented {
             id: id.to_string(),

@@ -1,3 +1,5 @@
 //! Robot scenes: rapier worlds built from the descriptions in `assets/`.
 
+pub mod articulated;
 pub mod point_maze;
+pub mod soft_limit;

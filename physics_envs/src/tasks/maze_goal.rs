@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::Deserialize;
 
-use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS};
+use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::point_maze::{PointMassParams, PointMaze};
 use crate::time_limit::TimeLimit;
@@ -89,13 +89,6 @@ pub struct Maze2d {
     params: PointMassParams,
     episode: EpisodeParams,
     wall_half_z: f32,
-}
-
-fn parse_toml<T: serde::de::DeserializeOwned>(asset: (&str, &str)) -> Result<T, ProblemError> {
-    toml::from_str(asset.1).map_err(|e| ProblemError::Asset {
-        file: asset.0.to_string(),
-        message: e.to_string(),
-    })
 }
 
 impl Maze2d {

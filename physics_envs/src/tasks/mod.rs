@@ -1,3 +1,6 @@
 //! Task families: the task parameter, reward and success test on top of a robot.
 
+pub mod ant_dir;
+pub mod cheetah_vel;
+pub mod locomotion;
 pub mod maze_goal;

@@ -1,0 +1,196 @@
+//! Ant-Direction: the ant walks along a goal direction θ it cannot observe.
+//!
+//! | | |
+//! |---|---|
+//! | observation (27) | torso z, orientation (w, x, y, z), 8 hinge angles (hip_1, ankle_1, ..., ankle_4), root linear velocity (world) and angular velocity (body frame), 8 hinge velocities |
+//! | action (8) | torques / 150 in the reference's actuator order hip_4, ankle_4, hip_1, ankle_1, hip_2, ankle_2, hip_3, ankle_3, clipped to [−1, 1] |
+//! | reward | (Δxy / 0.05 s)·(cos θ, sin θ) − 0.5·Σa² + 1 (the contact cost is 0 in the reference stack) |
+//! | reset | qpos U(±0.1) on all 15 entries (quaternion normalised), qvel 0.1·N(0, 1) |
+//! | termination | state not finite or torso z ∉ [0.2, 1.0]; 200-step time limit |
+//!
+//! Sources: MACAW / Prompt-DT `tp_envs/ant.py` (`_get_obs`, `reset_model`) and
+//! `tp_envs/ant_dir.py` (`step`); the contact cost is dropped because `cfrc_ext` is all zeros
+//! under MuJoCo 2.0 (gym issues #1541, #1711). Robot: `assets/ant_dir/`.
+
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
+use crate::env::validate_action;
+use crate::robots::articulated::{ArticulatedModel, PhysicsParams};
+use crate::tasks::locomotion::{self, EpisodeParams, Layout, Locomotion, TaskEntry, tasks_from};
+use crate::time_limit::TimeLimit;
+use crate::{Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step};
+
+/// Observation length.
+pub const OBS_DIM: usize = 27;
+/// Action length.
+pub const ACT_DIM: usize = 8;
+
+const LAYOUT: Layout = Layout {
+    id: "ant-dir",
+    name: "Ant-Direction",
+    obs_dim: OBS_DIM,
+    act_dim: ACT_DIM,
+    nq: 15,
+    nv: 14,
+};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    index: usize,
+    theta: f32,
+    split: Split,
+}
+
+/// The ant's health rule and survival bonus (`[health]` in the task file).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthParams {
+    /// Reward for every step.
+    pub survive_reward: f32,
+    /// The torso height range [lo, hi] outside which the episode terminates.
+    pub healthy_z: [f32; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    episode: EpisodeParams,
+    physics: PhysicsParams,
+    health: HealthParams,
+    task: Vec<Entry>,
+}
+
+/// The Ant-Direction problem: the robot and its 50 goal directions.
+#[derive(Debug, Clone)]
+pub struct AntDir {
+    spec: ProblemSpec,
+    model: Arc<ArticulatedModel>,
+    episode: EpisodeParams,
+    health: HealthParams,
+}
+
+impl AntDir {
+    /// Loads the embedded robot and task list.
+    pub fn load() -> Result<Self, ProblemError> {
+        let file: TaskFile = parse_toml(ANT_DIR_TASKS)?;
+        let tasks = tasks_from(
+            ANT_DIR_TASKS.0,
+            file.task.into_iter().map(|e| TaskEntry {
+                index: e.index,
+                param: e.theta,
+                split: e.split,
+            }),
+        )?;
+        let (spec, model) = locomotion::load(ANT, &LAYOUT, &file.episode, file.physics, tasks)?;
+        Ok(Self {
+            spec,
+            model,
+            episode: file.episode,
+            health: file.health,
+        })
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &ArticulatedModel {
+        &self.model
+    }
+
+    /// Builds the un-wrapped environment (no time limit) for `task`.
+    pub fn task_env(&self, task: usize) -> Result<AntDirEnv, ProblemError> {
+        let theta = self.spec.task(task)?.param[0];
+        Ok(AntDirEnv {
+            body: Locomotion::new(self.model.clone(), self.episode.clone()),
+            direction: [theta.cos(), theta.sin()],
+            health: self.health.clone(),
+            theta,
+        })
+    }
+}
+
+impl Problem for AntDir {
+    fn spec(&self) -> &ProblemSpec {
+        &self.spec
+    }
+
+    fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
+        if let Some(variant) = options.reward {
+            self.spec.check_reward(variant)?;
+        }
+        let env = self.task_env(task)?;
+        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+    }
+}
+
+/// The ant with a fixed goal direction.
+pub struct AntDirEnv {
+    body: Locomotion,
+    direction: [f32; 2],
+    health: HealthParams,
+    theta: f32,
+}
+
+impl AntDirEnv {
+    /// Places the robot directly (MuJoCo `qpos`/`qvel` layouts), for tests and cross-checks.
+    pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
+        self.body.set_state(qpos, qvel);
+    }
+
+    fn obs(&self) -> Vec<f32> {
+        let sim = self.body.sim();
+        let mut obs = Vec::with_capacity(OBS_DIM);
+        obs.extend_from_slice(&sim.qpos()[2..]);
+        obs.extend(sim.qvel());
+        obs
+    }
+}
+
+impl Env for AntDirEnv {
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    fn act_dim(&self) -> usize {
+        ACT_DIM
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.body.reset(seed);
+        self.obs()
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        validate_action(action, ACT_DIM)?;
+        let before = self.body.sim().root_position();
+        let fault = self.body.advance(action).err();
+        let after = self.body.sim().root_position();
+        let dt = self.body.dt();
+        let progress = ((after.x - before.x) * self.direction[0]
+            + (after.y - before.y) * self.direction[1])
+            / dt;
+        let reward = progress - self.body.ctrl_cost(action) + self.health.survive_reward;
+        let [lo, hi] = self.health.healthy_z;
+        let obs = self.obs();
+        let finite = obs.iter().all(|x| x.is_finite());
+        let terminated = fault.is_none() && !(finite && (lo..=hi).contains(&after.z));
+        Ok(Step {
+            obs,
+            reward: if fault.is_some() { 0.0 } else { reward },
+            terminated,
+            truncated: false,
+            success: false,
+            fault,
+        })
+    }
+
+    fn privileged(&self) -> Privileged {
+        Privileged {
+            qpos: self.body.sim().qpos(),
+            qvel: self.body.sim().qvel(),
+            goal: vec![self.theta],
+        }
+    }
+}

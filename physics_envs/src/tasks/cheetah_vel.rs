@@ -1,0 +1,173 @@
+//! Cheetah-Velocity: the half-cheetah runs forward at a goal velocity it cannot observe.
+//!
+//! | | |
+//! |---|---|
+//! | observation (20) | rootz, rooty, 6 joint angles, 9 velocities (rootx, rootz, rooty, joints), torso position (x, 0, 0.7 + rootz) |
+//! | action (6) | bthigh, bshin, bfoot, fthigh, fshin, ffoot torques / gear, clipped to [−1, 1] |
+//! | reward | −\|v_x − v_goal\| − 0.05·Σa², v_x = Δrootx / 0.05 s |
+//! | reset | qpos U(±0.1), qvel 0.1·N(0, 1) around the nominal pose |
+//! | termination | never; 200-step time limit |
+//!
+//! Sources: MACAW / Prompt-DT `tp_envs/half_cheetah.py` (`_get_obs`, whose last three entries
+//! are `get_body_com("torso")`, the body origin with its absolute x) and `half_cheetah_vel.py`
+//! (`step`); gym 0.18.3 `half_cheetah.py` (`reset_model`). Robot: `assets/cheetah_vel/`.
+
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use crate::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, parse_toml};
+use crate::env::validate_action;
+use crate::robots::articulated::{ArticulatedModel, PhysicsParams};
+use crate::tasks::locomotion::{self, EpisodeParams, Layout, Locomotion, TaskEntry, tasks_from};
+use crate::time_limit::TimeLimit;
+use crate::{Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step};
+
+/// Observation length.
+pub const OBS_DIM: usize = 20;
+/// Action length.
+pub const ACT_DIM: usize = 6;
+
+const LAYOUT: Layout = Layout {
+    id: "cheetah-vel",
+    name: "Cheetah-Velocity",
+    obs_dim: OBS_DIM,
+    act_dim: ACT_DIM,
+    nq: 9,
+    nv: 9,
+};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    index: usize,
+    velocity: f32,
+    split: Split,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    episode: EpisodeParams,
+    physics: PhysicsParams,
+    task: Vec<Entry>,
+}
+
+/// The Cheetah-Velocity problem: the robot and its 40 goal velocities.
+#[derive(Debug, Clone)]
+pub struct CheetahVel {
+    spec: ProblemSpec,
+    model: Arc<ArticulatedModel>,
+    episode: EpisodeParams,
+}
+
+impl CheetahVel {
+    /// Loads the embedded robot and task list.
+    pub fn load() -> Result<Self, ProblemError> {
+        let file: TaskFile = parse_toml(CHEETAH_VEL_TASKS)?;
+        let tasks = tasks_from(
+            CHEETAH_VEL_TASKS.0,
+            file.task.into_iter().map(|e| TaskEntry {
+                index: e.index,
+                param: e.velocity,
+                split: e.split,
+            }),
+        )?;
+        let (spec, model) = locomotion::load(HALF_CHEETAH, &LAYOUT, &file.episode, file.physics, tasks)?;
+        Ok(Self {
+            spec,
+            model,
+            episode: file.episode,
+        })
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &ArticulatedModel {
+        &self.model
+    }
+
+    /// Builds the un-wrapped environment (no time limit) for `task`.
+    pub fn task_env(&self, task: usize) -> Result<CheetahVelEnv, ProblemError> {
+        let goal = self.spec.task(task)?.param[0];
+        Ok(CheetahVelEnv {
+            body: Locomotion::new(self.model.clone(), self.episode.clone()),
+            goal,
+        })
+    }
+}
+
+impl Problem for CheetahVel {
+    fn spec(&self) -> &ProblemSpec {
+        &self.spec
+    }
+
+    fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
+        if let Some(variant) = options.reward {
+            self.spec.check_reward(variant)?;
+        }
+        let env = self.task_env(task)?;
+        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+    }
+}
+
+/// The half-cheetah with a fixed goal velocity.
+pub struct CheetahVelEnv {
+    body: Locomotion,
+    goal: f32,
+}
+
+impl CheetahVelEnv {
+    /// Places the robot directly (MuJoCo `qpos`/`qvel` layouts), for tests and cross-checks.
+    pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
+        self.body.set_state(qpos, qvel);
+    }
+
+    fn obs(&self) -> Vec<f32> {
+        let sim = self.body.sim();
+        let q = sim.qpos();
+        let mut obs = Vec::with_capacity(OBS_DIM);
+        obs.extend_from_slice(&q[1..]);
+        obs.extend(sim.qvel());
+        obs.extend(sim.root_position().to_array());
+        obs
+    }
+}
+
+impl Env for CheetahVelEnv {
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    fn act_dim(&self) -> usize {
+        ACT_DIM
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.body.reset(seed);
+        self.obs()
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        validate_action(action, ACT_DIM)?;
+        let x_before = self.body.sim().root_position().x;
+        let fault = self.body.advance(action).err();
+        let velocity = (self.body.sim().root_position().x - x_before) / self.body.dt();
+        let reward = -(velocity - self.goal).abs() - self.body.ctrl_cost(action);
+        Ok(Step {
+            obs: self.obs(),
+            reward: if fault.is_some() { 0.0 } else { reward },
+            terminated: false,
+            truncated: false,
+            success: false,
+            fault,
+        })
+    }
+
+    fn privileged(&self) -> Privileged {
+        Privileged {
+            qpos: self.body.sim().qpos(),
+            qvel: self.body.sim().qvel(),
+            goal: vec![self.goal],
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! What Cheetah-Velocity and Ant-Direction share: an MJCF robot advanced with a frame skip,
+//! reset to its nominal pose plus noise, and a task list read from `assets/`.
+
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::Deserialize;
+
+use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
+use crate::{Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
+
+/// Episode settings (`[episode]` in a locomotion task file).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeParams {
+    /// Time limit in steps.
+    pub length: usize,
+    /// Physics steps per environment step.
+    pub frame_skip: usize,
+    /// Half-width of the uniform noise added to every `qpos` entry at reset.
+    pub reset_qpos_noise: f32,
+    /// Standard deviation of the Gaussian initial `qvel`.
+    pub reset_qvel_std: f32,
+    /// Coefficient of the control cost Σ a².
+    pub ctrl_cost: f32,
+    /// Returns-to-go are divided by this before they enter the model.
+    pub rtg_scale: f32,
+}
+
+/// One `[[task]]` entry: its index, parameter value and split.
+pub(crate) struct TaskEntry {
+    pub index: usize,
+    pub param: f32,
+    pub split: Split,
+}
+
+/// Checks that task indices run 0, 1, 2, ... and turns the entries into [`Task`]s.
+pub(crate) fn tasks_from(
+    file: &str,
+    entries: impl IntoIterator<Item = TaskEntry>,
+) -> Result<Vec<Task>, ProblemError> {
+    entries
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            if e.index != i {
+                return Err(ProblemError::Asset {
+                    file: file.to_string(),
+                    message: format!("task[{i}].index = {}, expected {i}", e.index),
+                });
+            }
+            Ok(Task {
+                index: i,
+                param: vec![e.param],
+                split: e.split,
+            })
+        })
+        .collect()
+}
+
+/// What a locomotion problem declares about itself, checked against its robot at load time.
+pub(crate) struct Layout {
+    pub id: &'static str,
+    pub name: &'static str,
+    pub obs_dim: usize,
+    pub act_dim: usize,
+    pub nq: usize,
+    pub nv: usize,
+}
+
+/// Parses the robot, checks it against `layout` and builds the problem's spec.
+pub(crate) fn load(
+    robot: (&str, &str),
+    layout: &Layout,
+    episode: &EpisodeParams,
+    physics: PhysicsParams,
+    tasks: Vec<Task>,
+) -> Result<(ProblemSpec, Arc<ArticulatedModel>), ProblemError> {
+    let model = ArticulatedModel::from_mjcf(robot.0, robot.1, physics)?;
+    let found = (model.actuators().len(), model.nq(), model.nv());
+    if found != (layout.act_dim, layout.nq, layout.nv) {
+        return Err(ProblemError::Asset {
+            file: robot.0.into(),
+            message: format!(
+                "{} needs (actuators, nq, nv) = {:?}, the model has {found:?}",
+                layout.id,
+                (layout.act_dim, layout.nq, layout.nv)
+            ),
+        });
+    }
+    let spec = ProblemSpec {
+        id: layout.id.into(),
+        name: layout.name.into(),
+        obs_dim: layout.obs_dim,
+        act_dim: layout.act_dim,
+        task_dim: 1,
+        episode_len: episode.length,
+        tasks,
+        reward_variants: vec![RewardVariant::Dense],
+        rtg_scale: episode.rtg_scale,
+        has_success: false,
+    };
+    Ok((spec, Arc::new(model)))
+}
+
+/// A robot, its episode settings and the running simulation.
+pub struct Locomotion {
+    model: Arc<ArticulatedModel>,
+    params: EpisodeParams,
+    sim: Articulation,
+}
+
+impl Locomotion {
+    /// A robot at rest in its nominal pose.
+    pub fn new(model: Arc<ArticulatedModel>, params: EpisodeParams) -> Self {
+        let sim = model.build(&model.qpos0(), &vec![0.0; model.nv()]);
+        Self { model, params, sim }
+    }
+
+    /// The episode settings.
+    pub fn params(&self) -> &EpisodeParams {
+        &self.params
+    }
+
+    /// The simulation.
+    pub fn sim(&self) -> &Articulation {
+        &self.sim
+    }
+
+    /// Environment timestep: frame skip × physics timestep, s.
+    pub fn dt(&self) -> f32 {
+        self.params.frame_skip as f32 * self.model.timestep()
+    }
+
+    /// A new episode from `qpos0 + U(−noise, noise)` and `qvel = std·N(0, 1)` (gym's
+    /// `reset_model`), drawn from a generator seeded by `seed` alone.
+    pub fn reset(&mut self, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = self.params.reset_qpos_noise;
+        let mut qpos = self.model.qpos0();
+        for q in &mut qpos {
+            *q += rng.random_range(-noise..noise);
+        }
+        let qvel: Vec<f32> = (0..self.model.nv())
+            .map(|_| self.params.reset_qvel_std * rng.sample::<f32, _>(StandardNormal))
+            .collect();
+        self.set_state(&qpos, &qvel);
+    }
+
+    /// Places the robot in state (`qpos`, `qvel`), MuJoCo layouts.
+    pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
+        self.sim = self.model.build(qpos, qvel);
+    }
+
+    /// One environment step: `frame_skip` physics steps under `action`.
+    pub fn advance(&mut self, action: &[f32]) -> Result<(), Fault> {
+        (0..self.params.frame_skip).try_for_each(|_| self.sim.step(action))
+    }
+
+    /// The control cost of the raw action (the reference uses the unclipped action).
+    pub fn ctrl_cost(&self, action: &[f32]) -> f32 {
+        self.params.ctrl_cost * action.iter().map(|a| a * a).sum::<f32>()
+    }
+}

@@ -536,25 +536,47 @@ impl Articulation {
         self.world.bodies[self.root_body].translation()
     }
 
-    /// Total linear and angular momentum (about the world origin) of the robot's bodies,
-    /// from the generalised velocities.
-    pub fn momentum(&self) -> (Vector, Vector) {
+    /// Sets the world's gravity (tests of conservation laws switch it off).
+    pub fn set_gravity(&mut self, gravity: Vector) {
+        self.world.gravity = gravity;
+    }
+
+    /// World poses of the robot's links, root first.
+    pub fn link_poses(&self) -> Vec<Pose> {
+        self.multibody()
+            .links()
+            .map(|l| *self.world.bodies[l.rigid_body_handle()].position())
+            .collect()
+    }
+
+    /// The robot's centre of mass in world coordinates.
+    pub fn center_of_mass(&self) -> Vector {
+        let (mut m, mut c) = (0.0, Vector::ZERO);
+        for link in self.multibody().links() {
+            let rb = &self.world.bodies[link.rigid_body_handle()];
+            m += rb.mass();
+            c += rb.mass() * rb.center_of_mass();
+        }
+        c / m
+    }
+
+    /// Total angular momentum of the robot's bodies about the world origin, from the
+    /// generalised velocities (the link velocities lag a substep).
+    pub fn angular_momentum(&self) -> Vector {
         let mb = self.multibody();
         let v = mb.generalized_velocity();
-        let (mut p, mut l) = (Vector::ZERO, Vector::ZERO);
+        let mut l = Vector::ZERO;
         for (id, link) in mb.links().enumerate() {
             let rb = &self.world.bodies[link.rigid_body_handle()];
-            let j = mb.body_jacobian(id);
-            let twist = j * v;
+            let twist = mb.body_jacobian(id) * v;
             let lin = Vector::new(twist[0], twist[1], twist[2]);
             let ang = Vector::new(twist[3], twist[4], twist[5]);
-            let m = rb.mass();
-            let com = rb.center_of_mass();
-            p += m * lin;
-            let inertia = rb.mass_properties().effective_world_inv_inertia;
-            l += m * com.cross(lin) + inertia.inverse_unchecked() * ang;
+            let props = rb.mass_properties().local_mprops;
+            let r = glamx::Mat3::from_quat(*rb.rotation());
+            let inertia = r * props.reconstruct_inertia_matrix() * r.transpose();
+            l += rb.mass() * rb.center_of_mass().cross(lin) + inertia * ang;
         }
-        (p, l)
+        l
     }
 
     /// Each hinge's inverse inertia diag(M⁻¹) at the current pose, armature included.

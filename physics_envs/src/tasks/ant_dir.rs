@@ -18,7 +18,7 @@ use serde::Deserialize;
 
 use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
 use crate::env::validate_action;
-use crate::robots::articulated::{ArticulatedModel, PhysicsParams};
+use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::tasks::locomotion::{self, EpisodeParams, Layout, Locomotion, TaskEntry, tasks_from};
 use crate::time_limit::TimeLimit;
 use crate::{Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step};
@@ -137,6 +137,11 @@ impl AntDirEnv {
     /// Places the robot directly (MuJoCo `qpos`/`qvel` layouts), for tests and cross-checks.
     pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
         self.body.set_state(qpos, qvel);
+    }
+
+    /// The running simulation.
+    pub fn sim(&self) -> &Articulation {
+        self.body.sim()
     }
 
     fn obs(&self) -> Vec<f32> {

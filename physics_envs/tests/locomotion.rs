@@ -23,7 +23,10 @@ fn random_action(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
 fn specs_match_the_references() {
     let c = problem("cheetah-vel").unwrap();
     let s = c.spec();
-    assert_eq!((s.obs_dim, s.act_dim, s.task_dim, s.episode_len), (20, 6, 1, 200));
+    assert_eq!(
+        (s.obs_dim, s.act_dim, s.task_dim, s.episode_len),
+        (20, 6, 1, 200)
+    );
     assert_eq!(s.tasks.len(), 40);
     assert!((s.tasks[39].param[0] - 3.0).abs() < 1e-6);
     let test: Vec<usize> = s.tasks_in(Split::Test).map(|t| t.index).collect();
@@ -31,7 +34,10 @@ fn specs_match_the_references() {
 
     let a = problem("ant-dir").unwrap();
     let s = a.spec();
-    assert_eq!((s.obs_dim, s.act_dim, s.task_dim, s.episode_len), (27, 8, 1, 200));
+    assert_eq!(
+        (s.obs_dim, s.act_dim, s.task_dim, s.episode_len),
+        (27, 8, 1, 200)
+    );
     assert_eq!(s.tasks.len(), 50);
     assert!((s.tasks[6].param[0] - 0.245440).abs() < 1e-6);
     let test: Vec<usize> = s.tasks_in(Split::Test).map(|t| t.index).collect();
@@ -50,7 +56,11 @@ fn zero_action_settles_at_mujocos_heights() {
         last = Some(env.step(&[0.0; 6]).unwrap());
     }
     let obs = last.unwrap().obs;
-    assert!((obs[19] - 0.5676).abs() < 0.05, "cheetah torso z {}", obs[19]);
+    assert!(
+        (obs[19] - 0.5676).abs() < 0.05,
+        "cheetah torso z {}",
+        obs[19]
+    );
     assert!((obs[1] - 0.052).abs() < 0.02, "cheetah rooty {}", obs[1]);
 
     let a = ant();
@@ -93,7 +103,7 @@ fn internal_torques_conserve_momentum() {
     // zero. For the planar cheetah only x, z and L_y are free of the anchor's reactions.
     // Measured limitation of rapier's reduced-coordinate integrator (README, "Known
     // limitations"): under full random torques (scale 1) the drift is large (cheetah L_y
-    // 0 -> 19.8, centre of mass 0.4 m; ant 0.1 m); at a tenth of the gears, as here, it is
+    // 0 -> 19.8, centre of mass 0.66 m; ant 0.1 m); at a tenth of the gears, as here, it is
     // small: ant 1.5 mm and |L| 0.012, cheetah 6.5 mm and L_y 0.25.
     // The ant starts with its ankles inside their range (0.75 rad): from qpos0 the limits'
     // 1300 N·m kick drifts the centre of mass by 0.12 m.
@@ -108,8 +118,16 @@ fn internal_torques_conserve_momentum() {
 
     let c = cheetah();
     let [c0, l0, c1, l1] = float_and_shake(c.model(), c.model().qpos0(), 1);
-    assert!((c1.x - c0.x).abs() < 1e-2 && (c1.z - c0.z).abs() < 1e-2, "{c0} -> {c1}");
-    assert!((l1.y - l0.y).abs() < 0.5, "cheetah L_y {} -> {}", l0.y, l1.y);
+    assert!(
+        (c1.x - c0.x).abs() < 1e-2 && (c1.z - c0.z).abs() < 1e-2,
+        "{c0} -> {c1}"
+    );
+    assert!(
+        (l1.y - l0.y).abs() < 0.5,
+        "cheetah L_y {} -> {}",
+        l0.y,
+        l1.y
+    );
 }
 
 /// Runs `steps` random-action steps with resets, checking every state, and returns the
@@ -125,7 +143,11 @@ fn random_run(p: &dyn Problem, steps: usize, settle: usize, check: impl Fn(&Step
     for _ in 0..steps {
         let u = random_action(&mut rng, spec.act_dim);
         let step = env.step(&u).unwrap();
-        assert!(step.fault.is_none(), "fault {:?} in episode {episode}", step.fault);
+        assert!(
+            step.fault.is_none(),
+            "fault {:?} in episode {episode}",
+            step.fault
+        );
         assert!(step.obs.iter().all(|x| x.is_finite()));
         check(&step);
         t += 1;
@@ -208,7 +230,10 @@ fn cheetah_survives_100k_random_steps_in_its_plane_within_its_limits() {
         for pose in env.sim().link_poses() {
             assert!(pose.translation.y.abs() < 1e-5, "{pose:?}");
             let (axis, angle) = pose.rotation.to_axis_angle();
-            assert!(angle.abs() < 1e-6 || axis.y.abs() > 1.0 - 1e-4, "{axis} {angle}");
+            assert!(
+                angle.abs() < 1e-6 || axis.y.abs() > 1.0 - 1e-4,
+                "{axis} {angle}"
+            );
         }
     }
 }
@@ -230,7 +255,9 @@ fn same_seed_same_trajectory_bit_for_bit() {
             let mut rng = ChaCha8Rng::seed_from_u64(9);
             let mut out = env.reset(42);
             for _ in 0..200 {
-                let step = env.step(&random_action(&mut rng, p.spec().act_dim)).unwrap();
+                let step = env
+                    .step(&random_action(&mut rng, p.spec().act_dim))
+                    .unwrap();
                 out.extend(&step.obs);
                 out.push(step.reward);
                 if step.done() {

@@ -126,11 +126,7 @@ fn joint_axis(joint: &GenericJoint) -> Vector {
 impl ArticulatedModel {
     /// Parses `xml` (named `file` in errors) and checks that the robot is one this module can
     /// build: a planar or free root and hinge joints driven by `<motor>` actuators.
-    pub fn from_mjcf(
-        file: &str,
-        xml: &str,
-        physics: PhysicsParams,
-    ) -> Result<Self, ProblemError> {
+    pub fn from_mjcf(file: &str, xml: &str, physics: PhysicsParams) -> Result<Self, ProblemError> {
         let options = MjcfLoaderOptions {
             skip_plane_geoms: false,
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
@@ -162,7 +158,10 @@ impl ArticulatedModel {
                     .collect();
                 let planar = [Vector::X, Vector::Z, Vector::Y];
                 let is_planar = axes.len() == 3
-                    && axes.iter().zip(planar).all(|(a, p)| (*a - p).length() < 1e-5)
+                    && axes
+                        .iter()
+                        .zip(planar)
+                        .all(|(a, p)| (*a - p).length() < 1e-5)
                     && robot.joints[root_joints[0]].link1 == 0;
                 if !is_planar {
                     return Err(asset_error(
@@ -284,10 +283,8 @@ impl ArticulatedModel {
         world.gravity = self.robot.gravity;
         world.integration_parameters.dt = self.timestep;
         world.integration_parameters.num_solver_iterations = self.physics.substeps;
-        let contact = SpringCoefficients::new(
-            self.physics.contact_hz,
-            self.physics.contact_damping_ratio,
-        );
+        let contact =
+            SpringCoefficients::new(self.physics.contact_hz, self.physics.contact_damping_ratio);
         world.integration_parameters.contact_softness = contact;
         world.integration_parameters.static_contact_softness = contact;
         let robot = self.robot.clone();
@@ -298,9 +295,7 @@ impl ArticulatedModel {
             }
             let h = world.bodies.insert(b.body);
             for c in b.colliders {
-                world
-                    .colliders
-                    .insert_with_parent(c, h, &mut world.bodies);
+                world.colliders.insert_with_parent(c, h, &mut world.bodies);
             }
             world.bodies[h].recompute_mass_properties_from_colliders(&world.colliders);
             handles[i] = Some(h);
@@ -342,7 +337,11 @@ impl ArticulatedModel {
         let mut dofs = Vec::with_capacity(self.hinges.len());
         for h in &self.hinges {
             let child = body(h.child);
-            let id = world.multibody_joints.rigid_body_link(child).expect("hinge link").id;
+            let id = world
+                .multibody_joints
+                .rigid_body_link(child)
+                .expect("hinge link")
+                .id;
             let joint = &self.robot.joints[h.joint];
             let multibody = world
                 .multibody_joints
@@ -350,7 +349,8 @@ impl ArticulatedModel {
                 .expect("multibody exists");
             let l = multibody.link_mut(id).expect("hinge link");
             let dof = l.assembly_id();
-            l.joint.set_spring(3, joint.spring_stiffness_per_dof, joint.spring_ref);
+            l.joint
+                .set_spring(3, joint.spring_stiffness_per_dof, joint.spring_ref);
             multibody.damping_mut()[dof] = joint.damping_per_dof;
             multibody.armature_mut()[dof] = joint.armature_per_dof;
             dofs.push(HingeLink {
@@ -361,7 +361,10 @@ impl ArticulatedModel {
                 axis: joint.joint.local_frame2.rotation * Vector::X,
             });
         }
-        let root_dof = world.multibody_joints.get_multibody(link.multibody).expect("multibody")
+        let root_dof = world
+            .multibody_joints
+            .get_multibody(link.multibody)
+            .expect("multibody")
             .link(link.id)
             .expect("root link")
             .assembly_id();
@@ -421,6 +424,16 @@ impl Articulation {
             .expect("multibody exists")
     }
 
+    /// The bodies and the multibody, borrowed together.
+    fn bodies_and_multibody(&mut self) -> (&mut RigidBodySet, &mut Multibody) {
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("multibody exists");
+        (&mut self.world.bodies, mb)
+    }
+
     fn multibody_mut(&mut self) -> &mut Multibody {
         self.world
             .multibody_joints
@@ -436,12 +449,7 @@ impl Articulation {
             let r = Rotation::from_xyzw(qpos[4], qpos[5], qpos[6], qpos[3]).normalize();
             let pose = Pose::from_parts(Vector::new(qpos[0], qpos[1], qpos[2]), r);
             self.world.bodies[self.root_body].set_position(pose, true);
-            let bodies = &self.world.bodies;
-            let mb = self
-                .world
-                .multibody_joints
-                .get_multibody_mut(self.multibody)
-                .expect("multibody exists");
+            let (bodies, mb) = self.bodies_and_multibody();
             mb.forward_kinematics(bodies, true);
         }
         let ndofs = self.multibody().ndofs();
@@ -478,12 +486,7 @@ impl Articulation {
         for (h, &qd) in hinges.iter().zip(&qvel[nv..]) {
             v[h.dof] = qd;
         }
-        let bodies = &mut self.world.bodies;
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.multibody)
-            .expect("multibody exists");
+        let (bodies, mb) = self.bodies_and_multibody();
         mb.forward_kinematics(bodies, false);
         mb.update_rigid_bodies(bodies, true);
     }
@@ -581,12 +584,7 @@ impl Articulation {
 
     /// Each hinge's inverse inertia diag(M⁻¹) at the current pose, armature included.
     fn inverse_inertia(&mut self) -> Vec<f32> {
-        let bodies = &self.world.bodies;
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.multibody)
-            .expect("multibody exists");
+        let (bodies, mb) = self.bodies_and_multibody();
         let diag = mb.dof_inverse_inertia(bodies);
         self.hinges.iter().map(|h| diag[h.dof]).collect()
     }

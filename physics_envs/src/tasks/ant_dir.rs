@@ -12,16 +12,17 @@
 //! `tp_envs/ant_dir.py` (`step`); the contact cost is dropped because `cfrc_ext` is all zeros
 //! under MuJoCo 2.0 (gym issues #1541, #1711). Robot: `assets/ant_dir/`.
 
-use std::sync::Arc;
-
 use serde::Deserialize;
 
 use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::tasks::locomotion::{self, EpisodeParams, Layout, Locomotion, TaskEntry, tasks_from};
-use crate::time_limit::TimeLimit;
-use crate::{Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step};
+use crate::tasks::locomotion::{
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
+};
+use crate::{
+    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step,
+};
 
 /// Observation length.
 pub const OBS_DIM: usize = 27;
@@ -67,9 +68,7 @@ struct TaskFile {
 /// The Ant-Direction problem: the robot and its 50 goal directions.
 #[derive(Debug, Clone)]
 pub struct AntDir {
-    spec: ProblemSpec,
-    model: Arc<ArticulatedModel>,
-    episode: EpisodeParams,
+    base: LocomotionProblem,
     health: HealthParams,
 }
 
@@ -85,43 +84,37 @@ impl AntDir {
                 split: e.split,
             }),
         )?;
-        let (spec, model) = locomotion::load(ANT, &LAYOUT, &file.episode, file.physics, tasks)?;
+        let base = LocomotionProblem::load(ANT, &LAYOUT, file.episode, file.physics, tasks)?;
         Ok(Self {
-            spec,
-            model,
-            episode: file.episode,
+            base,
             health: file.health,
         })
     }
 
     /// The robot model.
     pub fn model(&self) -> &ArticulatedModel {
-        &self.model
+        self.base.model()
     }
 
     /// Builds the un-wrapped environment (no time limit) for `task`.
     pub fn task_env(&self, task: usize) -> Result<AntDirEnv, ProblemError> {
-        let theta = self.spec.task(task)?.param[0];
+        let (body, param) = self.base.body_for(task)?;
         Ok(AntDirEnv {
-            body: Locomotion::new(self.model.clone(), self.episode.clone()),
-            direction: [theta.cos(), theta.sin()],
+            body,
+            direction: [param.cos(), param.sin()],
             health: self.health.clone(),
-            theta,
+            theta: param,
         })
     }
 }
 
 impl Problem for AntDir {
     fn spec(&self) -> &ProblemSpec {
-        &self.spec
+        self.base.spec()
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        if let Some(variant) = options.reward {
-            self.spec.check_reward(variant)?;
-        }
-        let env = self.task_env(task)?;
-        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+        self.base.time_limited(options, self.task_env(task)?)
     }
 }
 

@@ -12,16 +12,17 @@
 //! are `get_body_com("torso")`, the body origin with its absolute x) and `half_cheetah_vel.py`
 //! (`step`); gym 0.18.3 `half_cheetah.py` (`reset_model`). Robot: `assets/cheetah_vel/`.
 
-use std::sync::Arc;
-
 use serde::Deserialize;
 
 use crate::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::tasks::locomotion::{self, EpisodeParams, Layout, Locomotion, TaskEntry, tasks_from};
-use crate::time_limit::TimeLimit;
-use crate::{Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step};
+use crate::tasks::locomotion::{
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
+};
+use crate::{
+    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step,
+};
 
 /// Observation length.
 pub const OBS_DIM: usize = 20;
@@ -56,9 +57,7 @@ struct TaskFile {
 /// The Cheetah-Velocity problem: the robot and its 40 goal velocities.
 #[derive(Debug, Clone)]
 pub struct CheetahVel {
-    spec: ProblemSpec,
-    model: Arc<ArticulatedModel>,
-    episode: EpisodeParams,
+    base: LocomotionProblem,
 }
 
 impl CheetahVel {
@@ -73,40 +72,30 @@ impl CheetahVel {
                 split: e.split,
             }),
         )?;
-        let (spec, model) = locomotion::load(HALF_CHEETAH, &LAYOUT, &file.episode, file.physics, tasks)?;
-        Ok(Self {
-            spec,
-            model,
-            episode: file.episode,
-        })
+        let base =
+            LocomotionProblem::load(HALF_CHEETAH, &LAYOUT, file.episode, file.physics, tasks)?;
+        Ok(Self { base })
     }
 
     /// The robot model.
     pub fn model(&self) -> &ArticulatedModel {
-        &self.model
+        self.base.model()
     }
 
     /// Builds the un-wrapped environment (no time limit) for `task`.
     pub fn task_env(&self, task: usize) -> Result<CheetahVelEnv, ProblemError> {
-        let goal = self.spec.task(task)?.param[0];
-        Ok(CheetahVelEnv {
-            body: Locomotion::new(self.model.clone(), self.episode.clone()),
-            goal,
-        })
+        let (body, param) = self.base.body_for(task)?;
+        Ok(CheetahVelEnv { body, goal: param })
     }
 }
 
 impl Problem for CheetahVel {
     fn spec(&self) -> &ProblemSpec {
-        &self.spec
+        self.base.spec()
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        if let Some(variant) = options.reward {
-            self.spec.check_reward(variant)?;
-        }
-        let env = self.task_env(task)?;
-        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+        self.base.time_limited(options, self.task_env(task)?)
     }
 }
 

@@ -9,7 +9,8 @@ use rand_distr::StandardNormal;
 use serde::Deserialize;
 
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::{Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
+use crate::time_limit::TimeLimit;
+use crate::{Env, EnvOptions, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
 
 /// Episode settings (`[episode]` in a locomotion task file).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -70,39 +71,82 @@ pub(crate) struct Layout {
     pub nv: usize,
 }
 
-/// Parses the robot, checks it against `layout` and builds the problem's spec.
-pub(crate) fn load(
-    robot: (&str, &str),
-    layout: &Layout,
-    episode: &EpisodeParams,
-    physics: PhysicsParams,
-    tasks: Vec<Task>,
-) -> Result<(ProblemSpec, Arc<ArticulatedModel>), ProblemError> {
-    let model = ArticulatedModel::from_mjcf(robot.0, robot.1, physics)?;
-    let found = (model.actuators().len(), model.nq(), model.nv());
-    if found != (layout.act_dim, layout.nq, layout.nv) {
-        return Err(ProblemError::Asset {
-            file: robot.0.into(),
-            message: format!(
-                "{} needs (actuators, nq, nv) = {:?}, the model has {found:?}",
-                layout.id,
-                (layout.act_dim, layout.nq, layout.nv)
-            ),
-        });
+/// What every locomotion problem holds: its spec, its robot and its episode settings.
+#[derive(Debug, Clone)]
+pub struct LocomotionProblem {
+    spec: ProblemSpec,
+    model: Arc<ArticulatedModel>,
+    episode: EpisodeParams,
+}
+
+impl LocomotionProblem {
+    /// Parses the robot, checks it against `layout` and builds the problem's spec.
+    pub(crate) fn load(
+        robot: (&str, &str),
+        layout: &Layout,
+        episode: EpisodeParams,
+        physics: PhysicsParams,
+        tasks: Vec<Task>,
+    ) -> Result<Self, ProblemError> {
+        let model = ArticulatedModel::from_mjcf(robot.0, robot.1, physics)?;
+        let found = (model.actuators().len(), model.nq(), model.nv());
+        if found != (layout.act_dim, layout.nq, layout.nv) {
+            return Err(ProblemError::Asset {
+                file: robot.0.into(),
+                message: format!(
+                    "{} needs (actuators, nq, nv) = {:?}, the model has {found:?}",
+                    layout.id,
+                    (layout.act_dim, layout.nq, layout.nv)
+                ),
+            });
+        }
+        let spec = ProblemSpec {
+            id: layout.id.into(),
+            name: layout.name.into(),
+            obs_dim: layout.obs_dim,
+            act_dim: layout.act_dim,
+            task_dim: 1,
+            episode_len: episode.length,
+            tasks,
+            reward_variants: vec![RewardVariant::Dense],
+            rtg_scale: episode.rtg_scale,
+            has_success: false,
+        };
+        Ok(Self {
+            spec,
+            model: Arc::new(model),
+            episode,
+        })
     }
-    let spec = ProblemSpec {
-        id: layout.id.into(),
-        name: layout.name.into(),
-        obs_dim: layout.obs_dim,
-        act_dim: layout.act_dim,
-        task_dim: 1,
-        episode_len: episode.length,
-        tasks,
-        reward_variants: vec![RewardVariant::Dense],
-        rtg_scale: episode.rtg_scale,
-        has_success: false,
-    };
-    Ok((spec, Arc::new(model)))
+
+    /// The problem's spec.
+    pub fn spec(&self) -> &ProblemSpec {
+        &self.spec
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &ArticulatedModel {
+        &self.model
+    }
+
+    /// A fresh robot for one environment and the parameter of task `task`.
+    pub(crate) fn body_for(&self, task: usize) -> Result<(Locomotion, f32), ProblemError> {
+        let param = self.spec.task(task)?.param[0];
+        let body = Locomotion::new(self.model.clone(), self.episode.clone());
+        Ok((body, param))
+    }
+
+    /// Checks `options` and wraps `env` in the problem's time limit.
+    pub(crate) fn time_limited<E: Env + 'static>(
+        &self,
+        options: EnvOptions,
+        env: E,
+    ) -> Result<Box<dyn Env>, ProblemError> {
+        if let Some(variant) = options.reward {
+            self.spec.check_reward(variant)?;
+        }
+        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+    }
 }
 
 /// A robot, its episode settings and the running simulation.

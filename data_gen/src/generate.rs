@@ -188,6 +188,7 @@ struct Job {
 
 struct Outcome {
     episode: Episode,
+    full_return: f32,
     solved: bool,
     faults: usize,
 }
@@ -221,7 +222,8 @@ fn run_job(
         if !rollout.faulted {
             return Ok(Outcome {
                 episode: rollout.episode,
-                solved: rollout.solved,
+                full_return: rollout.full_return,
+                solved: rollout.solved_at.is_some(),
                 faults: attempt as usize,
             });
         }
@@ -309,7 +311,9 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
             write(format!("task_{:02}_prompt.npz", task.index), prompts)?;
         let returns: Vec<f32> = main.iter().map(|o| o.episode.ret()).collect();
         let (return_mean, return_std, return_max) = mean_std_max(&returns);
-        let random_returns: Vec<f32> = randoms.iter().map(|o| o.episode.ret()).collect();
+        let full_returns: Vec<f32> = main.iter().map(|o| o.full_return).collect();
+        let (full_return_mean, _, full_return_max) = mean_std_max(&full_returns);
+        let random_returns: Vec<f32> = randoms.iter().map(|o| o.full_return).collect();
         records.push(TaskRecord {
             index: task.index,
             param: task.param.clone(),
@@ -321,6 +325,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
             return_mean,
             return_std,
             return_max,
+            full_return_mean,
+            full_return_max,
             random_return: mean_std_max(&random_returns).0,
             success_rate: main.iter().filter(|o| o.episode.success).count() as f32
                 / main.len() as f32,

@@ -4,7 +4,7 @@ use physics_envs::{RewardVariant, Split};
 use serde::{Deserialize, Serialize};
 
 /// Manifest format version; bumped when fields change meaning.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// One task's entry in the manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,10 +28,18 @@ pub struct TaskRecord {
     pub return_mean: f32,
     /// Standard deviation of the episode returns in `file`.
     pub return_std: f32,
-    /// Largest episode return in `file`: the target return-to-go and, for the expert quality,
-    /// R_expert of the normalised score.
+    /// Largest episode return in `file`: the target return-to-go of evaluation (the paper's
+    /// `max_return_as_target_rtg`).
     pub return_max: f32,
-    /// Mean return of 100 uniform-random-action episodes: R_random of the normalised score.
+    /// Mean return of the same episodes played on to the time limit. A stored episode ends
+    /// where a scripted expert reports the task solved ([`crate::rollout::run_episode`]); the
+    /// environment keeps running, so this is the policy's return in the evaluation protocol.
+    pub full_return_mean: f32,
+    /// Largest such full-length return: for the expert quality, R_expert of the normalised
+    /// score. Equals `return_max` when no episode was cut.
+    pub full_return_max: f32,
+    /// Mean return of 100 uniform-random-action episodes of full length: R_random of the
+    /// normalised score.
     pub random_return: f32,
     /// Fraction of episodes in `file` in which the success test held at some step.
     pub success_rate: f32,

@@ -22,7 +22,7 @@ fn small(seed: u64) -> GenConfig {
 }
 
 /// The D4RL controller solves (within 0.1 of the goal, slow) every one of the 26 goals from
-/// random starts in at least 95 % of 600-step episodes.
+/// random starts in at least 95 % of 600-step episodes; the recorded episode ends at that step.
 #[test]
 fn expert_reaches_every_goal() {
     let maze = Maze2d::load().unwrap();
@@ -42,8 +42,11 @@ fn expert_reaches_every_goal() {
                     )
                     .unwrap();
                     assert!(!r.faulted);
-                    assert_eq!(r.episode.len(), 600);
-                    r.solved
+                    match r.solved_at {
+                        Some(t) => assert_eq!(r.episode.len(), t + 1),
+                        None => assert_eq!(r.episode.len(), 600),
+                    }
+                    r.solved_at.is_some()
                 })
                 .count();
             (task, solved as f32 / episodes as f32)
@@ -109,14 +112,34 @@ fn manifest_and_data_agree() {
         let data = ds.task(t.index).unwrap();
         let eps = data.episodes();
         assert_eq!(eps.len(), 3);
-        assert!(eps.iter().all(|e| e.len() == 600));
+        let goal = [t.param[0], t.param[1]];
+        for e in &eps {
+            // Stored episodes end where the expert reports the goal solved: within 0.1 of it.
+            assert!(
+                e.len() < 600 && e.terminated,
+                "task {}: {} steps",
+                t.index,
+                e.len()
+            );
+            let last = &e.observations[e.observations.len() - 4..];
+            let dist = ((last[0] - goal[0]).powi(2) + (last[1] - goal[1]).powi(2)).sqrt();
+            assert!(dist < 0.1, "task {}: ends {dist} from the goal", t.index);
+        }
         let max = eps.iter().map(|e| e.ret()).fold(f32::MIN, f32::max);
         assert_eq!(max, t.return_max);
         assert!(
-            t.return_max > t.random_return,
+            t.full_return_max >= t.return_max && t.full_return_mean > 300.0,
+            "task {}: full-length returns {} (max {}) vs stored max {}",
+            t.index,
+            t.full_return_mean,
+            t.full_return_max,
+            t.return_max
+        );
+        assert!(
+            t.full_return_max > t.random_return,
             "task {}: expert {} vs random {}",
             t.index,
-            t.return_max,
+            t.full_return_max,
             t.random_return
         );
         assert_eq!(ds.prompts(t.index).unwrap().episodes().len(), 2);
@@ -138,7 +161,7 @@ fn corrupted_and_truncated_files_are_rejected_by_name() {
     let err = Dataset::open(&dir).unwrap().task(3).unwrap_err();
     assert!(matches!(err, DataError::Checksum { .. }), "{err}");
     assert!(err.to_string().contains("task_03.npz"), "{err}");
-    fs::write(dir.join(MANIFEST), "{\"format_version\": 1").unwrap();
+    fs::write(dir.join(MANIFEST), "{\"format_version\": 2").unwrap();
     let err = Dataset::open(&dir).unwrap_err();
     assert!(err.to_string().contains("manifest.json"), "{err}");
 }
@@ -208,7 +231,7 @@ fn numpy_reads_the_npz() {
     generate(&small(4), &dir, &ProgressBar::hidden()).unwrap();
     let ds = Dataset::open(&dir).unwrap();
     let ours = ds.task(25).unwrap();
-    let script = "import numpy as np, sys\nd = np.load(sys.argv[1])\nprint(d['observations'].shape, d['observations'].dtype, d['terminals'].dtype, int(d['timeouts'].sum()), repr(float(d['rewards'].sum())), repr(float(d['observations'][7, 1])))";
+    let script = "import numpy as np, sys\nd = np.load(sys.argv[1])\nprint(d['observations'].shape, d['observations'].dtype, d['terminals'].dtype, int(d['terminals'].sum() + d['timeouts'].sum()), repr(float(d['rewards'].sum())), repr(float(d['observations'][7, 1])))";
     let out = std::process::Command::new("python3")
         .args(["-c", script])
         .arg(dir.join("task_25.npz"))

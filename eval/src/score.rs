@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The two reference returns of a task: R_random (mean of 100 uniform-random episodes) and
-/// R_expert (the best return of the task's expert dataset).
+/// R_expert (the best return of the task's expert episodes, played to the time limit).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ScoreRefs {
     /// R_random.

@@ -52,8 +52,10 @@ pub struct EvalInputs {
 
 impl EvalInputs {
     /// Reads the manifest (and, for Trajectory-DT, the prompt sets) of `split`'s tasks.
-    /// R_expert and the target return are the task's best dataset return, R_random the mean of
-    /// the manifest's uniform-random episodes.
+    /// The target return is the task's best stored return (`return_max`), R_expert the best
+    /// return of the same expert episodes played to the time limit (`full_return_max`: the
+    /// evaluation protocol's episode; stored episodes end where the expert reports the task
+    /// solved), R_random the mean of the manifest's uniform-random episodes.
     pub fn load(dataset: &Dataset, split: Split, with_prompts: bool) -> anyhow::Result<Self> {
         let m = dataset.manifest();
         anyhow::ensure!(
@@ -71,9 +73,10 @@ impl EvalInputs {
                     i,
                     ScoreRefs {
                         random: r.random_return,
-                        expert: r.return_max,
+                        expert: r.full_return_max,
                     },
                 )
+                .target_return(r.return_max)
             })
             .collect();
         let prompts = indices

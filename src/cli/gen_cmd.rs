@@ -63,15 +63,18 @@ pub fn run(args: &GenArgs) -> anyhow::Result<()> {
         .with_context(|| format!("mpdt gen --env {}", args.env))?;
     progress.finish_and_clear();
     let m = &report.manifest;
-    println!("task  split  param           return_mean  return_max  random_return  success");
+    println!(
+        "task  split  param           return_mean  return_max  full_return_max  random_return  success"
+    );
     for t in &m.tasks {
         println!(
-            "{:>4}  {:<5}  {:<14}  {:>11.2}  {:>10.2}  {:>13.2}  {:>7.2}",
+            "{:>4}  {:<5}  {:<14}  {:>11.2}  {:>10.2}  {:>15.2}  {:>13.2}  {:>7.2}",
             t.index,
             t.split.to_string(),
             format!("{:?}", t.param),
             t.return_mean,
             t.return_max,
+            t.full_return_max,
             t.random_return,
             t.success_rate
         );

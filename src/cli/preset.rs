@@ -62,24 +62,31 @@ impl Preset {
     }
 
     /// A budget for about a quarter of an hour on two cores. What it cuts, relative to `paper`:
-    /// the model (H = 64, 2 layers, K = 10), the training (400 iterations × 5 steps of 8
-    /// segments per task, 2000 steps instead of 60 000, warm-up 300 steps, and the paper's
+    /// the model (H = 64, 2 layers, K = 3), the training (800 iterations × 5 steps of 8
+    /// segments per task, 4000 steps instead of 60 000, warm-up 300 steps, and the paper's
     /// L = 30 learning rate 1e-3 for every method to make up for the short schedule), the
-    /// evaluation (10 episodes per unseen task, 4 per seen task, curves every 50 iterations
+    /// evaluation (10 episodes per unseen task, 4 per seen task, curves every 100 iterations
     /// with 4) and the seeds (1 only). The dataset and the prompts are the paper's.
+    ///
+    /// The short context is what lets the prompt matter at this budget. With K = 10 the models
+    /// predict the next action from the previous ones (expert actions change slowly) and barely
+    /// read the task: on a maze2d training trajectory, changing c from [1, 1] to [6, 6] moved
+    /// Task-DT's actions by 0.04–0.05 on average after 2000–6000 steps, and Task-DT and DT reached
+    /// the same training loss. With K = 3 the change is 0.08 and the prompted methods separate
+    /// from DT; K = 3 also makes a step cheaper, which pays for twice the steps.
     pub fn quick() -> Self {
         Self {
             name: "quick",
             gen_episodes: 100,
-            iterations: Some(400),
+            iterations: Some(800),
             steps_per_iter: 5,
             batch_per_task: 8,
             warmup: 300,
             lr: Some(1e-3),
             hidden: 64,
             layers: 2,
-            context: 10,
-            eval_every: 50,
+            context: 3,
+            eval_every: 100,
             curve_episodes: 4,
             test_episodes: 10,
             train_episodes: 4,

@@ -289,11 +289,15 @@ impl ArticulatedModel {
         world.integration_parameters.static_contact_softness = contact;
         let robot = self.robot.clone();
         let mut handles = vec![None; robot.bodies.len()];
+        let mut named = Vec::new();
         for (i, b) in robot.bodies.into_iter().enumerate() {
             if b.is_intermediate {
                 continue;
             }
             let h = world.bodies.insert(b.body);
+            if let Some(name) = b.name {
+                named.push((name, h));
+            }
             for c in b.colliders {
                 world.colliders.insert_with_parent(c, h, &mut world.bodies);
             }
@@ -373,6 +377,7 @@ impl ArticulatedModel {
             multibody: link.multibody,
             root: self.root,
             root_body: root_handle,
+            named,
             root_link: link.id,
             root_dof,
             hinges: dofs,
@@ -405,6 +410,8 @@ pub struct Articulation {
     multibody: MultibodyIndex,
     root: RootKind,
     root_body: RigidBodyHandle,
+    /// The MJCF bodies by name (the world body has none).
+    named: Vec<(String, RigidBodyHandle)>,
     root_link: usize,
     root_dof: usize,
     hinges: Vec<HingeLink>,
@@ -542,6 +549,18 @@ impl Articulation {
     /// Sets the world's gravity (tests of conservation laws switch it off).
     pub fn set_gravity(&mut self, gravity: Vector) {
         self.world.gravity = gravity;
+    }
+
+    /// Each named MJCF body's mass (kg) and world pose of its frame (MuJoCo's `xpos`/`xquat`),
+    /// in MJCF order: what a cross-check compares with MuJoCo's compiled model.
+    pub fn bodies(&self) -> Vec<(String, f32, Pose)> {
+        self.named
+            .iter()
+            .map(|(name, h)| {
+                let rb = &self.world.bodies[*h];
+                (name.clone(), rb.mass(), *rb.position())
+            })
+            .collect()
     }
 
     /// World poses of the robot's links, root first.

@@ -1,0 +1,461 @@
+//! The cross-check against MuJoCo: `cargo test --features xcheck --test xcheck`.
+//!
+//! The same MJCF files from `assets/` run in mpdt (rapier) and in MuJoCo (the Python side in
+//! this folder, in a venv the harness installs itself). Every comparison is a row of
+//! `target/xcheck/report.md` with mpdt's value, MuJoCo's and the tolerance; rows without a
+//! tolerance are reported, not asserted. The test fails after writing the report if an
+//! asserted row is out of tolerance.
+
+mod python;
+
+use std::fmt::Write as _;
+
+use data_gen::{GenConfig, Quality, generate};
+use physics_envs::tasks::{ant_dir::AntDir, cheetah_vel::CheetahVel};
+use physics_envs::{Env, EnvOptions, Problem};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
+
+/// One line of the report.
+struct Row {
+    check: &'static str,
+    quantity: String,
+    mpdt: String,
+    mujoco: String,
+    tolerance: String,
+    pass: Option<bool>,
+}
+
+#[derive(Default)]
+struct Report {
+    rows: Vec<Row>,
+}
+
+impl Report {
+    /// A row asserted as |mpdt − mujoco| ≤ tol.
+    fn within(&mut self, check: &'static str, quantity: String, mpdt: f64, mujoco: f64, tol: f64) {
+        self.rows.push(Row {
+            check,
+            quantity,
+            mpdt: num(mpdt),
+            mujoco: num(mujoco),
+            tolerance: format!("±{}", num(tol)),
+            pass: Some((mpdt - mujoco).abs() <= tol),
+        });
+    }
+
+    /// A row reported side by side, not asserted.
+    fn side_by_side(
+        &mut self,
+        check: &'static str,
+        quantity: String,
+        mpdt: String,
+        mujoco: String,
+    ) {
+        self.rows.push(Row {
+            check,
+            quantity,
+            mpdt,
+            mujoco,
+            tolerance: "reported".into(),
+            pass: None,
+        });
+    }
+
+    fn markdown(&self) -> String {
+        let mut s = String::from(
+            "# mpdt against MuJoCo\n\nWritten by `cargo test --features xcheck --test xcheck`. \
+             The same MJCF files in both engines; MuJoCo and its Python stack as pinned in \
+             `tests/xcheck/requirements.txt`.\n\n\
+             | check | quantity | mpdt | MuJoCo | tolerance | result |\n|---|---|---|---|---|---|\n",
+        );
+        for r in &self.rows {
+            let result = match r.pass {
+                Some(true) => "ok",
+                Some(false) => "**FAIL**",
+                None => "—",
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance, result
+            );
+        }
+        s
+    }
+}
+
+/// A number for the report: plain for ordinary sizes, scientific for tiny ones.
+fn num(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-2 {
+        format!("{x:.2e}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+fn random_action(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
+    (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
+}
+
+fn asset(rel: &str) -> String {
+    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// Check 1: masses and body frames at several joint configurations.
+fn check_model(
+    report: &mut Report,
+    name: &'static str,
+    model: &physics_envs::robots::articulated::ArticulatedModel,
+    file: &str,
+) {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let configs: Vec<Vec<f32>> = (0..4)
+        .map(|i| {
+            let mut q = model.qpos0();
+            if i > 0 {
+                for x in q.iter_mut() {
+                    *x += rng.random_range(-0.3..0.3);
+                }
+            }
+            q
+        })
+        .collect();
+    let answer = python::job(
+        &format!("{name}-model"),
+        &json!({"kind": "model", "model": asset(file), "qpos": configs}),
+    );
+    let (mut mass_err, mut pos_err) = (0.0f64, 0.0f64);
+    let mut total = (0.0f64, 0.0f64);
+    for (c, q) in configs.iter().enumerate() {
+        let sim = model.build(q, &vec![0.0; model.nv()]);
+        for (body, mass, pose) in sim.bodies() {
+            let theirs = &answer["configs"][c][&body];
+            let xpos = floats(&theirs["xpos"]);
+            let d = (0..3)
+                .map(|k| (f64::from(pose.translation[k]) - xpos[k]).abs())
+                .fold(0.0, f64::max);
+            pos_err = pos_err.max(d);
+            if c == 0 {
+                let m = answer["masses"][&body].as_f64().expect("mass");
+                mass_err = mass_err.max((f64::from(mass) - m).abs() / m);
+                total.0 += f64::from(mass);
+                total.1 += m;
+            }
+        }
+    }
+    report.within(
+        "1 model",
+        format!("{name}: total mass, kg"),
+        total.0,
+        total.1,
+        1e-3 * total.1,
+    );
+    report.within(
+        "1 model",
+        format!("{name}: max relative body-mass error"),
+        mass_err,
+        0.0,
+        1e-3,
+    );
+    report.within(
+        "1 model",
+        format!("{name}: max body-frame position error over 4 configurations, m"),
+        pos_err,
+        0.0,
+        1e-4,
+    );
+}
+
+/// The protocol of a random-policy comparison: the problem's reset noise and episode length.
+struct Protocol {
+    frame_skip: usize,
+    length: usize,
+    healthy_z: Option<[f32; 2]>,
+}
+
+/// Mean and standard deviation.
+fn mean_std(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
+
+/// Check 3: zero-action settle, random-policy statistics and open-loop replay.
+fn check_dynamics(
+    report: &mut Report,
+    name: &'static str,
+    problem: &dyn Problem,
+    file: &str,
+    body_z: impl Fn(&[f32]) -> f32,
+    protocol: &Protocol,
+) {
+    let spec = problem.spec();
+    let act_dim = spec.act_dim;
+    // Settle from the nominal pose under zero action.
+    let answer = python::job(
+        &format!("{name}-settle"),
+        &json!({"kind": "settle", "model": asset(file), "body": "torso", "steps": 200, "frame_skip": protocol.frame_skip}),
+    );
+    let theirs = floats(&answer["heights"]);
+    let ours = settle_heights(problem, &body_z);
+    // The settled height is asserted (issue 5's target); the way there is reported: the ant's
+    // feet slide out sooner in rapier than in MuJoCo.
+    for t in [10, 50] {
+        report.side_by_side(
+            "3 dynamics",
+            format!("{name}: torso z after {t} zero-action steps from qpos0, m"),
+            num(f64::from(ours[t - 1])),
+            num(theirs[t - 1]),
+        );
+    }
+    report.within(
+        "3 dynamics",
+        format!("{name}: torso z after 200 zero-action steps from qpos0, m"),
+        f64::from(ours[199]),
+        theirs[199],
+        0.05,
+    );
+
+    // Random policy: x-velocity (Δx / env dt) and, for the ant, early termination.
+    let episodes = 100;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut vx, mut lengths, mut terminated) = (Vec::new(), Vec::new(), 0);
+    for e in 0..episodes {
+        let mut env = problem.make_env(0, EnvOptions::default()).unwrap();
+        env.reset(e);
+        let mut t = 0;
+        loop {
+            let x0 = env.privileged().qpos[0];
+            let step = env.step(&random_action(&mut rng, act_dim)).unwrap();
+            let dt = (protocol.frame_skip as f32) * 0.01;
+            vx.push(f64::from((env.privileged().qpos[0] - x0) / dt));
+            t += 1;
+            terminated += usize::from(step.terminated);
+            if step.done() {
+                break;
+            }
+        }
+        lengths.push(t as f64);
+    }
+    let answer = python::job(
+        &format!("{name}-random"),
+        &json!({"kind": "random", "model": asset(file), "seed": 7, "episodes": 500,
+                "qpos_noise": 0.1, "qvel_std": 0.1, "length": protocol.length,
+                "frame_skip": protocol.frame_skip, "healthy_z": protocol.healthy_z}),
+    );
+    let (ours_m, ours_s) = mean_std(&vx);
+    let (theirs_m, theirs_s) = mean_std(&floats(&answer["vx"]));
+    report.side_by_side(
+        "3 dynamics",
+        format!("{name}: random-policy x-velocity mean / std, m/s ({episodes} vs 500 episodes)"),
+        format!("{} / {}", num(ours_m), num(ours_s)),
+        format!("{} / {}", num(theirs_m), num(theirs_s)),
+    );
+    if protocol.healthy_z.is_some() {
+        let theirs_len = mean_std(&floats(&answer["lengths"])).0;
+        let theirs_term = answer["terminated"].as_f64().unwrap() / 500.0;
+        report.side_by_side(
+            "3 dynamics",
+            format!("{name}: random-policy early termination rate / mean episode length"),
+            format!(
+                "{:.0} % / {:.1}",
+                100.0 * terminated as f64 / episodes as f64,
+                mean_std(&lengths).0
+            ),
+            format!("{:.0} % / {:.1}", 100.0 * theirs_term, theirs_len),
+        );
+    }
+
+    // Open-loop replay from an identical state: the qpos error after 1, 5 and 20 steps.
+    let mut env = problem.make_env(0, EnvOptions::default()).unwrap();
+    env.reset(123);
+    let start = env.privileged();
+    let actions: Vec<Vec<f32>> = (0..20).map(|_| random_action(&mut rng, act_dim)).collect();
+    let mut ours = Vec::new();
+    for a in &actions {
+        env.step(a).unwrap();
+        ours.push(env.privileged().qpos);
+    }
+    let answer = python::job(
+        &format!("{name}-replay"),
+        &json!({"kind": "replay", "model": asset(file), "qpos": start.qpos, "qvel": start.qvel,
+                "actions": actions, "frame_skip": protocol.frame_skip}),
+    );
+    let errors: Vec<String> = [1, 5, 20]
+        .iter()
+        .map(|&t| {
+            let theirs = floats(&answer["qpos"][t - 1]);
+            let e = ours[t - 1]
+                .iter()
+                .zip(&theirs)
+                .map(|(a, b)| (f64::from(*a) - b).abs())
+                .fold(0.0, f64::max);
+            num(e)
+        })
+        .collect();
+    report.side_by_side(
+        "3 dynamics",
+        format!("{name}: open-loop replay from one state, max |Δqpos| after 1 / 5 / 20 steps"),
+        errors.join(" / "),
+        "(reference)".into(),
+    );
+}
+
+/// Torso heights over 200 zero-action steps from the nominal pose.
+fn settle_heights(problem: &dyn Problem, body_z: &impl Fn(&[f32]) -> f32) -> Vec<f32> {
+    let id = problem.spec().id.as_str();
+    let mut env: Box<dyn Env> = match id {
+        "cheetah-vel" => {
+            let p = CheetahVel::load().unwrap();
+            let mut e = p.task_env(0).unwrap();
+            e.set_state(&p.model().qpos0(), &vec![0.0; p.model().nv()]);
+            Box::new(e)
+        }
+        _ => {
+            let p = AntDir::load().unwrap();
+            let mut e = p.task_env(0).unwrap();
+            e.set_state(&p.model().qpos0(), &vec![0.0; p.model().nv()]);
+            Box::new(e)
+        }
+    };
+    (0..200)
+        .map(|_| body_z(&env.step(&vec![0.0; problem.spec().act_dim]).unwrap().obs))
+        .collect()
+}
+
+/// Check 5: numpy loads every dataset file mpdt writes, with the D4RL keys and shapes.
+fn check_datasets(report: &mut Report) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (id, quality) in [
+        ("maze2d", Quality::Expert),
+        ("cheetah-vel", Quality::Random),
+        ("ant-dir", Quality::Random),
+    ] {
+        let out = dir.path().join(id);
+        let cfg = GenConfig::new(id, quality)
+            .episodes(1)
+            .prompt_episodes(1)
+            .random_episodes(1);
+        generate(&cfg, &out, &indicatif::ProgressBar::hidden()).unwrap();
+        let dataset = data_gen::Dataset::open(&out).unwrap();
+        let manifest = dataset.manifest();
+        for t in &manifest.tasks {
+            files.push((
+                out.join(&t.file),
+                manifest.obs_dim,
+                manifest.act_dim,
+                t.transitions,
+            ));
+        }
+    }
+    let paths: Vec<String> = files.iter().map(|f| f.0.display().to_string()).collect();
+    let answer = python::job("datasets", &json!({"kind": "npz", "files": paths}));
+    let mut bad = 0;
+    for ((path, obs, act, n), key) in files.iter().zip(&paths) {
+        let shapes = &answer["files"][key];
+        let expect = [
+            ("observations", vec![*n, *obs]),
+            ("actions", vec![*n, *act]),
+            ("rewards", vec![*n]),
+            ("terminals", vec![*n]),
+            ("timeouts", vec![*n]),
+        ];
+        for (k, shape) in expect {
+            let got: Vec<usize> = shapes[k]
+                .as_array()
+                .map(|a| a.iter().map(|v| v.as_u64().unwrap() as usize).collect())
+                .unwrap_or_default();
+            if got != shape {
+                bad += 1;
+                eprintln!(
+                    "{}: {k} has shape {got:?}, expected {shape:?}",
+                    path.display()
+                );
+            }
+        }
+    }
+    report.within(
+        "5 data",
+        format!("D4RL keys with the manifest's shapes, {} .npz files (maze2d, cheetah-vel, ant-dir): mismatches", files.len()),
+        f64::from(bad),
+        0.0,
+        0.0,
+    );
+}
+
+fn main_checks() -> Report {
+    let mut report = Report::default();
+    let cheetah = CheetahVel::load().unwrap();
+    let ant = AntDir::load().unwrap();
+    check_model(
+        &mut report,
+        "cheetah",
+        cheetah.model(),
+        "assets/cheetah_vel/half_cheetah.xml",
+    );
+    check_model(&mut report, "ant", ant.model(), "assets/ant_dir/ant.xml");
+    check_dynamics(
+        &mut report,
+        "cheetah",
+        &cheetah,
+        "assets/cheetah_vel/half_cheetah.xml",
+        |obs| obs[19],
+        &Protocol {
+            frame_skip: 5,
+            length: 200,
+            healthy_z: None,
+        },
+    );
+    check_dynamics(
+        &mut report,
+        "ant",
+        &ant,
+        "assets/ant_dir/ant.xml",
+        |obs| obs[0],
+        &Protocol {
+            frame_skip: 5,
+            length: 200,
+            healthy_z: Some([0.2, 1.0]),
+        },
+    );
+    check_datasets(&mut report);
+    report
+}
+
+#[test]
+fn xcheck_report() {
+    let report = main_checks();
+    let dir = python::cache_dir();
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("report.md");
+    std::fs::write(&path, report.markdown()).unwrap();
+    eprintln!("wrote {}", path.display());
+    let failed: Vec<String> = report
+        .rows
+        .iter()
+        .filter(|r| r.pass == Some(false))
+        .map(|r| {
+            format!(
+                "{}: {} (mpdt {}, MuJoCo {}, {})",
+                r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance
+            )
+        })
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "out of tolerance:\n{}",
+        failed.join("\n")
+    );
+}

@@ -1,0 +1,111 @@
+"""MuJoCo side of mpdt's cross-check: runs one job described in a JSON file, writes a JSON answer.
+
+Usage: python mujoco_side.py JOB.json OUT.json
+
+Jobs (the "kind" field), each on an MJCF file from assets/ ("model" field, a path):
+  model   -- masses and body frames (xpos, xquat) at the given qpos configurations
+  settle  -- zero action from qpos0 for "steps" environment steps of "frame_skip" physics steps
+  random  -- uniform random actions in [-1, 1] with the references' reset noise; per-step
+             root x-velocity and episode lengths, terminating when "healthy_z" is given and the
+             root height leaves it
+  replay  -- an open-loop action sequence from a given (qpos, qvel); qpos after every env step
+  npz     -- numpy loads each listed .npz file; its keys and array shapes
+
+The Rust test (tests/xcheck/main.rs) compares the answers with mpdt's own numbers.
+"""
+
+import json
+import sys
+
+import numpy as np
+
+
+def load(path):
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(path)
+    return mujoco, m, mujoco.MjData(m)
+
+
+def model_job(job):
+    mujoco, m, d = load(job["model"])
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(m.nbody)]
+    configs = []
+    for qpos in job["qpos"]:
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        configs.append({n: {"xpos": d.xpos[i].tolist(), "xquat": d.xquat[i].tolist()}
+                        for i, n in enumerate(names) if n})
+    masses = {n: float(m.body_mass[i]) for i, n in enumerate(names) if n}
+    return {"masses": masses, "configs": configs, "nq": m.nq, "nv": m.nv}
+
+
+def settle_job(job):
+    mujoco, m, d = load(job["model"])
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, job["body"])
+    heights = []
+    for _ in range(job["steps"]):
+        d.ctrl[:] = 0
+        mujoco.mj_step(m, d, nstep=job["frame_skip"])
+        heights.append(float(d.xpos[torso][2]))
+    return {"heights": heights, "qpos": d.qpos.tolist()}
+
+
+def random_job(job):
+    mujoco, m, d = load(job["model"])
+    rng = np.random.default_rng(job["seed"])
+    healthy = job.get("healthy_z")
+    vx, lengths, terminated = [], [], 0
+    for _ in range(job["episodes"]):
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = m.qpos0 + rng.uniform(-job["qpos_noise"], job["qpos_noise"], m.nq)
+        d.qvel[:] = job["qvel_std"] * rng.standard_normal(m.nv)
+        mujoco.mj_forward(m, d)
+        for t in range(job["length"]):
+            d.ctrl[:] = rng.uniform(-1.0, 1.0, m.nu)
+            x0 = d.qpos[0]
+            mujoco.mj_step(m, d, nstep=job["frame_skip"])
+            vx.append(float((d.qpos[0] - x0) / (job["frame_skip"] * m.opt.timestep)))
+            if healthy and not (healthy[0] <= d.qpos[2] <= healthy[1]):
+                terminated += 1
+                break
+        lengths.append(t + 1)
+    return {"vx": vx, "lengths": lengths, "terminated": terminated}
+
+
+def replay_job(job):
+    mujoco, m, d = load(job["model"])
+    d.qpos[:] = job["qpos"]
+    d.qvel[:] = job["qvel"]
+    mujoco.mj_forward(m, d)
+    out = []
+    for a in job["actions"]:
+        d.ctrl[:] = a
+        mujoco.mj_step(m, d, nstep=job["frame_skip"])
+        out.append(d.qpos.tolist())
+    return {"qpos": out}
+
+
+def npz_job(job):
+    files = {}
+    for path in job["files"]:
+        with np.load(path) as z:
+            files[path] = {k: list(z[k].shape) for k in z.files}
+    return {"files": files}
+
+
+JOBS = {"model": model_job, "settle": settle_job, "random": random_job,
+        "replay": replay_job, "npz": npz_job}
+
+
+def main():
+    job_path, out_path = sys.argv[1], sys.argv[2]
+    with open(job_path) as f:
+        job = json.load(f)
+    answer = JOBS[job["kind"]](job)
+    with open(out_path, "w") as f:
+        json.dump(answer, f)
+
+
+if __name__ == "__main__":
+    main()

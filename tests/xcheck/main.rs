@@ -334,6 +334,76 @@ fn settle_heights(problem: &dyn Problem, body_z: &impl Fn(&[f32]) -> f32) -> Vec
         .collect()
 }
 
+/// Check 2: mpdt's reward functions on Gymnasium's MuJoCo transitions agree with the
+/// references' rewards built from Gymnasium's own terms (x/y velocity from the torso origin,
+/// control cost of the raw action): cheetah-vel −|v_x − v_goal| − 0.05·Σa², ant-dir
+/// v·(cos θ, sin θ) − 0.5·Σa² + 1.
+fn check_rewards(report: &mut Report, cheetah: &CheetahVel, ant: &AntDir) {
+    let steps = |answer: &Value| answer["steps"].as_array().expect("steps").clone();
+    let pair = |v: &Value| {
+        let f = floats(v);
+        [f[0] as f32, f[1] as f32]
+    };
+    let action = |v: &Value| floats(v).iter().map(|&x| x as f32).collect::<Vec<_>>();
+
+    let task = 15;
+    let goal = f64::from(cheetah.spec().tasks[task].param[0]);
+    let env = cheetah.task_env(task).unwrap();
+    let answer = python::job(
+        "cheetah-rewards",
+        &json!({"kind": "gym", "env": "HalfCheetah-v5", "model": asset("assets/cheetah_vel/half_cheetah.xml"),
+                "seed": 5, "steps": 400, "positions": "qpos", "kwargs": {"ctrl_cost_weight": 0.05, "reset_noise_scale": 0.1}}),
+    );
+    let worst = steps(&answer)
+        .iter()
+        .map(|s| {
+            let ours = env.reward(
+                pair(&s["before"])[0],
+                pair(&s["after"])[0],
+                &action(&s["action"]),
+            );
+            let reference = -(s["x_velocity"].as_f64().unwrap() - goal).abs()
+                + s["reward_ctrl"].as_f64().unwrap();
+            (f64::from(ours) - reference).abs()
+        })
+        .fold(0.0, f64::max);
+    report.within(
+        "2 reward",
+        format!("cheetah-vel (task {task}): max |Δreward| over 400 Gymnasium steps"),
+        worst,
+        0.0,
+        1e-5,
+    );
+
+    let task = 6;
+    let theta = f64::from(ant.spec().tasks[task].param[0]);
+    let env = ant.task_env(task).unwrap();
+    let answer = python::job(
+        "ant-rewards",
+        &json!({"kind": "gym", "env": "Ant-v5", "model": asset("assets/ant_dir/ant.xml"),
+                "seed": 5, "steps": 400, "positions": "xpos", "kwargs": {"ctrl_cost_weight": 0.5, "contact_cost_weight": 0.0,
+                "healthy_reward": 1.0, "healthy_z_range": [0.2, 1.0], "reset_noise_scale": 0.1,
+                "include_cfrc_ext_in_observation": false}}),
+    );
+    let worst = steps(&answer)
+        .iter()
+        .map(|s| {
+            let ours = env.reward(pair(&s["before"]), pair(&s["after"]), &action(&s["action"]));
+            let forward = s["x_velocity"].as_f64().unwrap() * theta.cos()
+                + s["y_velocity"].as_f64().unwrap() * theta.sin();
+            let reference = forward + s["reward_ctrl"].as_f64().unwrap() + 1.0;
+            (f64::from(ours) - reference).abs()
+        })
+        .fold(0.0, f64::max);
+    report.within(
+        "2 reward",
+        format!("ant-dir (task {task}): max |Δreward| over 400 Gymnasium steps"),
+        worst,
+        0.0,
+        1e-5,
+    );
+}
+
 /// Check 5: numpy loads every dataset file mpdt writes, with the D4RL keys and shapes.
 fn check_datasets(report: &mut Report) {
     let dir = tempfile::tempdir().unwrap();
@@ -406,6 +476,7 @@ fn main_checks() -> Report {
         "assets/cheetah_vel/half_cheetah.xml",
     );
     check_model(&mut report, "ant", ant.model(), "assets/ant_dir/ant.xml");
+    check_rewards(&mut report, &cheetah, &ant);
     check_dynamics(
         &mut report,
         "cheetah",

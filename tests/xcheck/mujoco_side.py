@@ -10,6 +10,9 @@ Jobs (the "kind" field), each on an MJCF file from assets/ ("model" field, a pat
              root height leaves it
   replay  -- an open-loop action sequence from a given (qpos, qvel); qpos after every env step
   npz     -- numpy loads each listed .npz file; its keys and array shapes
+  gym     -- Gymnasium's own env (HalfCheetah-v5 / Ant-v5) on the MJCF file, random actions;
+             per step the root (x, y) before and after ("positions": qpos or the torso's xpos),
+             the action and Gymnasium's reward terms
 
 The Rust test (tests/xcheck/main.rs) compares the answers with mpdt's own numbers.
 """
@@ -94,7 +97,31 @@ def npz_job(job):
     return {"files": files}
 
 
-JOBS = {"model": model_job, "settle": settle_job, "random": random_job,
+def gym_job(job):
+    import gymnasium as gym
+
+    env = gym.make(job["env"], xml_file=job["model"], **job["kwargs"])
+    env.reset(seed=job["seed"])
+    rng = np.random.default_rng(job["seed"])
+    data = env.unwrapped.data
+    # What the reference reward reads: the root joint's qpos, or the torso body's xpos (the
+    # kinematics of the state before the last physics step).
+    root = (lambda: data.xpos[1][:2].tolist()) if job["positions"] == "xpos" else (lambda: data.qpos[:2].tolist())
+    steps = []
+    for _ in range(job["steps"]):
+        a = rng.uniform(-1.0, 1.0, env.action_space.shape)
+        before = root()
+        _, _, terminated, truncated, info = env.step(a)
+        steps.append({"before": before, "after": root(), "action": a.tolist(),
+                      "x_velocity": float(info["x_velocity"]),
+                      "y_velocity": float(info.get("y_velocity", 0.0)),
+                      "reward_ctrl": float(info["reward_ctrl"])})
+        if terminated or truncated:
+            env.reset()
+    return {"steps": steps}
+
+
+JOBS = {"gym": gym_job, "model": model_job, "settle": settle_job, "random": random_job,
         "replay": replay_job, "npz": npz_job}
 
 

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | observation (27) | torso z, orientation (w, x, y, z), 8 hinge angles (hip_1, ankle_1, ..., ankle_4), root linear velocity (world) and angular velocity (body frame), 8 hinge velocities |
 //! | action (8) | torques / 150 in the reference's actuator order hip_4, ankle_4, hip_1, ankle_1, hip_2, ankle_2, hip_3, ankle_3, clipped to [−1, 1] |
-//! | reward | (Δxy / 0.05 s)·(cos θ, sin θ) − 0.5·Σa² + 1 (the contact cost is 0 in the reference stack) |
+//! | reward | (Δxy / 0.05 s)·(cos θ, sin θ) − 0.5·Σa² + 1 (the contact cost is 0 in the reference stack); xy is the torso's MuJoCo `xpos`, one physics step stale as in the reference |
 //! | reset | qpos U(±0.1) on all 15 entries (quaternion normalised), qvel 0.1·N(0, 1) |
 //! | termination | state not finite or torso z ∉ [0.2, 1.0]; 200-step time limit |
 //!
@@ -137,6 +137,16 @@ impl AntDirEnv {
         self.body.sim()
     }
 
+    /// The reward of a transition that moved the torso from `before` to `after` (x, y) under
+    /// `action`, alive (MACAW `ant_dir.step`); public so the cross-check can score MuJoCo's
+    /// transitions with it.
+    pub fn reward(&self, before: [f32; 2], after: [f32; 2], action: &[f32]) -> f32 {
+        let progress = ((after[0] - before[0]) * self.direction[0]
+            + (after[1] - before[1]) * self.direction[1])
+            / self.body.dt();
+        progress - self.body.ctrl_cost(action) + self.health.survive_reward
+    }
+
     fn obs(&self) -> Vec<f32> {
         let sim = self.body.sim();
         let mut obs = Vec::with_capacity(OBS_DIM);
@@ -162,18 +172,17 @@ impl Env for AntDirEnv {
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         validate_action(action, ACT_DIM)?;
-        let before = self.body.sim().root_position();
+        // The reference reads the torso's MuJoCo `xpos`, one physics step stale (Locomotion::
+        // mujoco_xpos); the termination test reads the true height.
+        let before = self.body.mujoco_xpos();
         let fault = self.body.advance(action).err();
-        let after = self.body.sim().root_position();
-        let dt = self.body.dt();
-        let progress = ((after.x - before.x) * self.direction[0]
-            + (after.y - before.y) * self.direction[1])
-            / dt;
-        let reward = progress - self.body.ctrl_cost(action) + self.health.survive_reward;
+        let after = self.body.mujoco_xpos();
+        let z = self.body.sim().root_position().z;
+        let reward = self.reward([before.x, before.y], [after.x, after.y], action);
         let [lo, hi] = self.health.healthy_z;
         let obs = self.obs();
         let finite = obs.iter().all(|x| x.is_finite());
-        let terminated = fault.is_none() && !(finite && (lo..=hi).contains(&after.z));
+        let terminated = fault.is_none() && !(finite && (lo..=hi).contains(&z));
         Ok(Step {
             obs,
             reward: if fault.is_some() { 0.0 } else { reward },

@@ -116,6 +116,14 @@ impl CheetahVelEnv {
         self.body.sim()
     }
 
+    /// The reward of a transition that moved the torso from `x_before` to `x_after` under
+    /// `action` (MACAW `half_cheetah_vel.step`); public so the cross-check can score MuJoCo's
+    /// transitions with it.
+    pub fn reward(&self, x_before: f32, x_after: f32, action: &[f32]) -> f32 {
+        let velocity = (x_after - x_before) / self.body.dt();
+        -(velocity - self.goal).abs() - self.body.ctrl_cost(action)
+    }
+
     fn obs(&self) -> Vec<f32> {
         let sim = self.body.sim();
         let q = sim.qpos();
@@ -145,8 +153,7 @@ impl Env for CheetahVelEnv {
         validate_action(action, ACT_DIM)?;
         let x_before = self.body.sim().root_position().x;
         let fault = self.body.advance(action).err();
-        let velocity = (self.body.sim().root_position().x - x_before) / self.body.dt();
-        let reward = -(velocity - self.goal).abs() - self.body.ctrl_cost(action);
+        let reward = self.reward(x_before, self.body.sim().root_position().x, action);
         Ok(Step {
             obs: self.obs(),
             reward: if fault.is_some() { 0.0 } else { reward },

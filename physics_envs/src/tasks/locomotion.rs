@@ -6,6 +6,7 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rapier3d::math::Vector;
 use serde::Deserialize;
 
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
@@ -154,13 +155,20 @@ pub struct Locomotion {
     model: Arc<ArticulatedModel>,
     params: EpisodeParams,
     sim: Articulation,
+    xpos: Vector,
 }
 
 impl Locomotion {
     /// A robot at rest in its nominal pose.
     pub fn new(model: Arc<ArticulatedModel>, params: EpisodeParams) -> Self {
         let sim = model.build(&model.qpos0(), &vec![0.0; model.nv()]);
-        Self { model, params, sim }
+        let xpos = sim.root_position();
+        Self {
+            model,
+            params,
+            sim,
+            xpos,
+        }
     }
 
     /// The episode settings.
@@ -196,11 +204,24 @@ impl Locomotion {
     /// Places the robot in state (`qpos`, `qvel`), MuJoCo layouts.
     pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
         self.sim = self.model.build(qpos, qvel);
+        self.xpos = self.sim.root_position();
+    }
+
+    /// The root position as MuJoCo's `data.xpos` shows it after a step: `mj_step` computes the
+    /// kinematics before it integrates, so after a frame skip `xpos` is the position before its
+    /// last physics step (exact after a reset, which runs `mj_forward`). gym's
+    /// `get_body_com`, which the ant's reference reward uses, reads it.
+    pub fn mujoco_xpos(&self) -> Vector {
+        self.xpos
     }
 
     /// One environment step: `frame_skip` physics steps under `action`.
     pub fn advance(&mut self, action: &[f32]) -> Result<(), Fault> {
-        (0..self.params.frame_skip).try_for_each(|_| self.sim.step(action))
+        for _ in 0..self.params.frame_skip {
+            self.xpos = self.sim.root_position();
+            self.sim.step(action)?;
+        }
+        Ok(())
     }
 
     /// The control cost of the raw action (the reference uses the unclipped action).

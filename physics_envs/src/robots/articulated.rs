@@ -36,8 +36,9 @@ pub struct PhysicsParams {
     /// rapier solver substeps per physics step (`num_solver_iterations`).
     pub substeps: usize,
     /// Contact softness, natural frequency in Hz: MuJoCo's contact `solref` (timeconst 0.02,
-    /// dampratio 1) with `solimp` dmax 0.95 is a spring of ω = 1/(dmax·timeconst) = 52.6 rad/s,
-    /// 8.4 Hz. rapier's default (30 Hz, ζ = 10) lets the ant's feet slide where MuJoCo's hold.
+    /// dampratio 1) with `solimp` dmax is a spring of ω = 1/(dmax·timeconst): 8.4 Hz for the
+    /// ant (dmax 0.95), 9.95 Hz for the cheetah (0.8). rapier's default (30 Hz, ζ = 10) lets
+    /// the ant's feet slide where MuJoCo's hold.
     pub contact_hz: f32,
     /// Contact damping ratio (MuJoCo's `solref` dampratio).
     pub contact_damping_ratio: f32,

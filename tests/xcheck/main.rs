@@ -1,9 +1,10 @@
-//! The cross-check against MuJoCo: `cargo test --features xcheck --test xcheck`.
+//! The cross-check against MuJoCo and PyTorch: `cargo test --features xcheck --test xcheck`.
 //!
-//! The same MJCF files from `assets/` run in mpdt (rapier) and in MuJoCo (the Python side in
-//! this folder, in a venv the harness installs itself). Every comparison is a row of
-//! `target/xcheck/report.md` with mpdt's value, MuJoCo's and the tolerance; rows without a
-//! tolerance are reported, not asserted. The test fails after writing the report if an
+//! The same MJCF files from `assets/` run in mpdt (rapier) and in MuJoCo, and the same DT
+//! weights and batch in mpdt's model and in a PyTorch reference (the Python side in this
+//! folder, in a venv the harness installs itself). Every comparison is a row of
+//! `target/xcheck/report.md` with mpdt's value, the reference's and the tolerance; rows without
+//! a tolerance are reported, not asserted. The test fails after writing the report if an
 //! asserted row is out of tolerance.
 
 mod python;
@@ -11,10 +12,15 @@ mod python;
 use std::fmt::Write as _;
 
 use data_gen::{GenConfig, Quality, generate};
+use model::{
+    AdamW, Batch, Checkpoint, DecisionTransformer, Mode, ModelConfig, ParamIndex, PromptKind,
+    Scalar, StateStats, TrainConfig, Workspace, synthetic_batch,
+};
 use physics_envs::tasks::{ant_dir::AntDir, cheetah_vel::CheetahVel};
 use physics_envs::{Env, EnvOptions, Problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use safetensors::tensor::{Dtype, TensorView};
 use serde_json::{Value, json};
 
 /// One line of the report.
@@ -65,10 +71,11 @@ impl Report {
 
     fn markdown(&self) -> String {
         let mut s = String::from(
-            "# mpdt against MuJoCo\n\nWritten by `cargo test --features xcheck --test xcheck`. \
-             The same MJCF files in both engines; MuJoCo and its Python stack as pinned in \
-             `tests/xcheck/requirements.txt`.\n\n\
-             | check | quantity | mpdt | MuJoCo | tolerance | result |\n|---|---|---|---|---|---|\n",
+            "# mpdt against MuJoCo and PyTorch\n\nWritten by `cargo test --features xcheck --test \
+             xcheck`. Checks 1–5: the same MJCF files in both engines, the reference is MuJoCo; \
+             check 6: the same DT weights and batch, the reference is PyTorch (float64). Python \
+             stack as pinned in `tests/xcheck/requirements.txt`.\n\n\
+             | check | quantity | mpdt | reference | tolerance | result |\n|---|---|---|---|---|---|\n",
         );
         for r in &self.rows {
             let result = match r.pass {
@@ -465,6 +472,161 @@ fn check_datasets(report: &mut Report) {
     );
 }
 
+/// Loss and parameter gradients of `model` on `batch`, dropout off.
+fn loss_and_grads<T: Scalar>(model: &DecisionTransformer<T>, batch: &Batch<T>) -> (f64, Vec<T>) {
+    let mut ws = Workspace::new(&model.config, batch.rows);
+    model.forward(&mut ws, batch, Mode::Eval).unwrap();
+    let loss = model.loss(&mut ws, batch);
+    let mut grads = vec![T::ZERO; model.params.len()];
+    model.backward(&mut ws, batch, &mut grads, Mode::Eval);
+    (loss, grads)
+}
+
+/// Writes `grads` (in `index`'s layout) as a safetensors file of F64 tensors under the
+/// parameters' names.
+fn write_grads<T: Scalar>(path: &std::path::Path, index: &ParamIndex, grads: &[T]) {
+    let owned: Vec<(String, Vec<usize>, Vec<u8>)> = index
+        .tensors
+        .iter()
+        .map(|t| {
+            let bytes = grads[t.range.clone()]
+                .iter()
+                .flat_map(|g| g.to_f64().to_le_bytes())
+                .collect();
+            (t.name.clone(), t.shape.clone(), bytes)
+        })
+        .collect();
+    let views = owned.iter().map(|(n, s, b)| {
+        (
+            n.clone(),
+            TensorView::new(Dtype::F64, s.clone(), b).unwrap(),
+        )
+    });
+    std::fs::write(path, safetensors::serialize(views, None).unwrap()).unwrap();
+}
+
+/// A batch as JSON: `Batch`'s flat row-major buffers under their field names.
+fn batch_json(batch: &Batch<f32>) -> Value {
+    json!({
+        "rows": batch.rows, "states": batch.states, "actions": batch.actions, "rtg": batch.rtg,
+        "timesteps": batch.timesteps, "mask": batch.mask, "task": batch.task,
+        "prompt": batch.prompt.as_ref().map(|p| json!({
+            "steps": p.steps, "states": p.states, "actions": p.actions, "rtg": p.rtg,
+            "timesteps": p.timesteps, "mask": p.mask,
+        })),
+    })
+}
+
+/// The largest `‖g_mpdt − g_torch‖ / ‖g_torch‖` over the tensors of a `torch_dt.py` answer
+/// (`{name: [‖g_mpdt − g_torch‖, ‖g_torch‖]}`) and the tensor where it occurs; a tensor whose
+/// reference gradient is zero counts with its absolute difference, and NaN as infinity.
+fn worst_tensor(norms: &Value) -> (f64, String) {
+    norms
+        .as_object()
+        .expect("per-tensor norms")
+        .iter()
+        .map(|(name, v)| {
+            let [diff, norm] = floats(v)[..] else {
+                panic!("{name}: expected [diff, norm]")
+            };
+            let r = if norm > 0.0 { diff / norm } else { diff };
+            (if r.is_nan() { f64::INFINITY } else { r }, name.clone())
+        })
+        .fold((0.0, String::new()), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// Check 6: mpdt's DT (f32, as it trains; and f64) and the PyTorch reference of `torch_dt.py`
+/// (float64) on the same checkpoint and batch, dropout off: relative loss difference and the
+/// largest per-tensor relative gradient difference, to 1e-4 for f32 and 1e-10 for f64.
+/// Paper-size model (H 128, 3 layers, 1 head, K 20, S 20, A 6), 16 rows of which 4 are
+/// left-padded (their trajectory prompts too).
+fn check_dt_parity(report: &mut Report) {
+    let dir = python::cache_dir().join("dt");
+    std::fs::create_dir_all(&dir).unwrap();
+    for kind in [
+        PromptKind::Dt,
+        PromptKind::TaskLearnedDt { tokens: 5 },
+        PromptKind::TrajectoryDt {
+            episodes: 1,
+            steps: 5,
+        },
+    ] {
+        let name = kind.method();
+        let cfg = ModelConfig::new(20, 6, 1).prompt(kind);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).unwrap();
+        let batch = synthetic_batch(&cfg, 16, 4, &mut rng);
+        let checkpoint = dir.join(format!("{name}.safetensors"));
+        Checkpoint {
+            optimizer: AdamW::new(model.params.len()),
+            stats: StateStats {
+                mean: vec![0.0; cfg.state_dim],
+                std: vec![1.0; cfg.state_dim],
+            },
+            train_config: TrainConfig::new(cfg.clone()),
+            iteration: 0,
+            step: 0,
+            model: model.clone(),
+        }
+        .save(&checkpoint)
+        .unwrap();
+        let batch_file = dir.join(format!("{name}-batch.json"));
+        std::fs::write(&batch_file, batch_json(&batch).to_string()).unwrap();
+        let (loss32, grads32) = loss_and_grads(&model, &batch);
+        let params64 = model.params.iter().map(|&p| f64::from(p)).collect();
+        let model64 = DecisionTransformer::<f64>::from_params(cfg.clone(), params64).unwrap();
+        let (loss64, grads64) = loss_and_grads(&model64, &batch.cast::<f64>());
+        let (file32, file64) = (
+            dir.join(format!("{name}-grads-f32.safetensors")),
+            dir.join(format!("{name}-grads-f64.safetensors")),
+        );
+        write_grads(&file32, &model.index, &grads32);
+        write_grads(&file64, &model.index, &grads64);
+        let answer = python::torch_job(
+            &format!("dt-{name}"),
+            &json!({"checkpoint": checkpoint, "batch": batch_file,
+                    "grads": {"f32": file32, "f64": file64}}),
+        );
+        let torch_loss = answer["loss"].as_f64().expect("loss");
+        let rel = |loss: f64| (loss - torch_loss).abs() / torch_loss.abs();
+        let tensors = model.index.tensors.len();
+        let (g32, at32) = worst_tensor(&answer["grads"]["f32"]);
+        let (g64, _) = worst_tensor(&answer["grads"]["f64"]);
+        report.within(
+            "6 DT parity",
+            format!(
+                "{name}: loss, relative difference (mpdt f32 {loss32:.6}, torch {torch_loss:.6})"
+            ),
+            rel(loss32),
+            0.0,
+            1e-4,
+        );
+        report.within(
+            "6 DT parity",
+            format!(
+                "{name}: gradients, max over {tensors} tensors of ‖g_mpdt − g_torch‖ / ‖g_torch‖ (mpdt f32; largest at `{at32}`)"
+            ),
+            g32,
+            0.0,
+            1e-4,
+        );
+        // f64 against float64 leaves only summation-order rounding, so any modelling difference
+        // the f32 tolerance cannot see (a LayerNorm epsilon of 1e-6 instead of 1e-5 moves the
+        // gradients by ~1e-5 on this batch) shows up here.
+        report.within(
+            "6 DT parity",
+            format!(
+                "{name}: mpdt in f64, the larger of the two relative differences (loss {}, gradients {})",
+                num(rel(loss64)),
+                num(g64)
+            ),
+            rel(loss64).max(g64),
+            0.0,
+            1e-10,
+        );
+    }
+}
+
 fn main_checks() -> Report {
     let mut report = Report::default();
     let cheetah = CheetahVel::load().unwrap();
@@ -502,6 +664,7 @@ fn main_checks() -> Report {
         },
     );
     check_datasets(&mut report);
+    check_dt_parity(&mut report);
     report
 }
 
@@ -519,7 +682,7 @@ fn xcheck_report() {
         .filter(|r| r.pass == Some(false))
         .map(|r| {
             format!(
-                "{}: {} (mpdt {}, MuJoCo {}, {})",
+                "{}: {} (mpdt {}, reference {}, {})",
                 r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance
             )
         })

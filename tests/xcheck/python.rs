@@ -1,5 +1,5 @@
 //! The Python side of the cross-check: a virtual environment the harness makes itself, and
-//! jobs handed to `mujoco_side.py` as JSON files.
+//! jobs handed to `mujoco_side.py` (MuJoCo) and `torch_dt.py` (PyTorch) as JSON files.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -62,6 +62,17 @@ pub fn python() -> &'static Path {
 
 /// Runs one `mujoco_side.py` job and returns its answer.
 pub fn job(name: &str, job: &Value) -> Value {
+    script_job("mujoco_side.py", name, job)
+}
+
+/// Runs one `torch_dt.py` job (the DT parity check) and returns its answer.
+pub fn torch_job(name: &str, job: &Value) -> Value {
+    script_job("torch_dt.py", name, job)
+}
+
+/// Writes `job` to `target/xcheck/jobs/{name}.json`, runs `script JOB OUT` in the venv and
+/// parses the JSON it wrote to `OUT`.
+fn script_job(script: &str, name: &str, job: &Value) -> Value {
     let dir = cache_dir().join("jobs");
     std::fs::create_dir_all(&dir).expect("create target/xcheck/jobs");
     let (input, output) = (
@@ -71,10 +82,10 @@ pub fn job(name: &str, job: &Value) -> Value {
     std::fs::write(&input, job.to_string()).expect("write the job file");
     run(
         Command::new(python())
-            .arg(here().join("mujoco_side.py"))
+            .arg(here().join(script))
             .arg(&input)
             .arg(&output),
-        &format!("mujoco_side.py job '{name}'"),
+        &format!("{script} job '{name}'"),
     );
     let text = std::fs::read_to_string(&output).expect("read the job's answer");
     serde_json::from_str(&text).expect("the job's answer is JSON")

@@ -70,7 +70,7 @@ class TokenEmbed(nn.Module):
         self.embed_action = nn.Linear(cfg["act_dim"], h)
 
     def forward(self, rtg, states, actions, timesteps):
-        """[B, steps, H] embeddings interleaved to [B, 3 * steps, H] as (R_1, s_1, a_1, R_2, ...)."""
+        """Token embeddings [B, 3 * steps, H], interleaved as (R_1, s_1, a_1, R_2, ...)."""
         t = self.embed_timestep(timesteps)
         parts = (self.embed_return(rtg) + t, self.embed_state(states) + t,
                  self.embed_action(actions) + t)

@@ -12,6 +12,8 @@
 //! - [`DecisionTransformer`] — forward/backward over a preallocated [`Workspace`] for a
 //!   [`Batch`]; the prompt variant is [`PromptKind`] inside [`ModelConfig`].
 //! - Data: [`TaskData`]/[`Trajectory`] in memory, [`StateStats`], [`BatchSampler`].
+//! - [`sac`] — Soft Actor-Critic (tanh-Gaussian actor, twin Q critics, replay) built from the
+//!   same `Linear` and ReLU kernels; it generates the locomotion datasets.
 //! - [`train`] with a [`TrainConfig`] runs in a directory (`config.toml`, `metrics.jsonl`,
 //!   `checkpoint.safetensors`) and resumes bit-exactly; [`Policy`] loads a checkpoint and acts on
 //!   many [`Context`]s in one forward; [`bench_suite`] reproduces `torch_dt_bench.py`.
@@ -35,6 +37,7 @@ mod model_tests;
 mod params;
 mod policy;
 mod prompt;
+pub mod sac;
 mod sampler;
 mod scalar;
 mod synthetic;

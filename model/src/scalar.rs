@@ -42,6 +42,8 @@ pub trait Scalar:
     fn sqrt(self) -> Self;
     /// Natural exponential.
     fn exp(self) -> Self;
+    /// Natural logarithm (SAC's tanh-Gaussian log-probability).
+    fn ln(self) -> Self;
     /// Hyperbolic tangent (the action head's squashing, kzl `action_tanh=True`).
     fn tanh(self) -> Self;
     /// Larger of two values.
@@ -70,6 +72,10 @@ macro_rules! impl_scalar {
             #[inline(always)]
             fn exp(self) -> Self {
                 <$t>::exp(self)
+            }
+            #[inline(always)]
+            fn ln(self) -> Self {
+                <$t>::ln(self)
             }
             #[inline(always)]
             fn tanh(self) -> Self {

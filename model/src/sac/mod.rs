@@ -1,0 +1,20 @@
+//! Soft Actor-Critic (Haarnoja et al. 2018) on the crate's layers: the learner that generates the
+//! locomotion datasets (env_facts.md §1.9, §2.9: the paper's data are per-task SAC replay streams).
+
+mod actor;
+mod config;
+mod critic;
+mod learner;
+mod losses;
+mod mlp;
+mod replay;
+#[cfg(test)]
+mod tests;
+
+pub use actor::{Actor, ActorCache, LOG_STD_MAX, LOG_STD_MIN, TANH_LOG_EPS};
+pub use config::SacConfig;
+pub use critic::{CriticCache, TwinCritic};
+pub use learner::{Sac, SacMetrics};
+pub use losses::{LossWorkspace, actor_loss, alpha_loss, critic_loss};
+pub use mlp::{Mlp, MlpCache};
+pub use replay::{ReplayBatch, ReplayBuffer};

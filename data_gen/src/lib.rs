@@ -14,6 +14,7 @@ pub mod manifest;
 pub mod npz;
 pub mod policy;
 pub mod rollout;
+pub mod sac_stream;
 pub mod training;
 
 pub use dataset::Dataset;

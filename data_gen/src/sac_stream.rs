@@ -1,0 +1,135 @@
+//! A single-task SAC learner's episode stream and the random / medium / expert slices of it.
+//!
+//! The paper's locomotion datasets are slices of one SAC learner's replay stream per task
+//! (env_facts.md §1.9, §2.9 and pitfall 12: MACAW's `buffers_*_sub_task_0.hdf5`): its first
+//! trajectories are random data, its last are expert data. [`learn_task`] runs
+//! [`model::sac::Sac`] on one task and keeps every complete episode in order; [`quality_slice`]
+//! picks `n` consecutive episodes of a quality:
+//!
+//! - random: the first `n` (the learner's uniform-random warm-up when `n` episodes fit in
+//!   `learning_starts`);
+//! - expert: the last `n`;
+//! - medium: the window of `n` consecutive episodes whose mean return is closest to half-way
+//!   between the random and the expert windows' means (the earliest such window on a tie).
+//!   A window mean rather than one episode keeps a single lucky episode from deciding it.
+
+use std::ops::Range;
+
+use model::sac::{Sac, SacConfig};
+use physics_envs::seeding::derive_seed;
+use physics_envs::{EnvOptions, Problem};
+
+use crate::{DataError, Episode, Quality};
+
+/// What one task's learner run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnerStream {
+    /// Complete, fault-free episodes in the order the learner played them.
+    pub episodes: Vec<Episode>,
+    /// Environment steps taken, faulted episodes included.
+    pub env_steps: u64,
+    /// Episodes dropped because the simulator faulted (their transitions never reach replay).
+    pub faulted: usize,
+}
+
+/// Trains SAC on task `task` for at least `steps` environment steps (the episode running at
+/// the budget is finished), recording every episode. Episode `e` resets with
+/// `derive_seed(seed, [task, e])`; the learner is seeded by `sac.seed`.
+pub fn learn_task(
+    problem: &dyn Problem,
+    task: usize,
+    options: EnvOptions,
+    sac: SacConfig,
+    steps: u64,
+    seed: u64,
+) -> Result<LearnerStream, DataError> {
+    let mut env = problem.make_env(task, options)?;
+    let mut learner = Sac::new(sac, env.obs_dim(), env.act_dim());
+    let mut stream = LearnerStream {
+        episodes: Vec::new(),
+        env_steps: 0,
+        faulted: 0,
+    };
+    let mut index = 0u64;
+    while stream.env_steps < steps {
+        let mut obs = env.reset(derive_seed(seed, &[task as u64, index]));
+        index += 1;
+        let mut episode = Episode {
+            observations: Vec::new(),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            terminated: false,
+            success: false,
+        };
+        loop {
+            let action = learner.act(&obs);
+            let step = env.step(&action)?;
+            stream.env_steps += 1;
+            if step.fault.is_some() {
+                stream.faulted += 1;
+                break;
+            }
+            // truncation keeps the real next observation and bootstraps (`done` = terminated)
+            learner.observe(&obs, &action, step.reward, &step.obs, step.terminated);
+            episode.observations.extend_from_slice(&obs);
+            episode.actions.extend_from_slice(&action);
+            episode.rewards.push(step.reward);
+            episode.success |= step.success;
+            episode.terminated = step.terminated;
+            if step.done() {
+                stream.episodes.push(episode);
+                break;
+            }
+            obs = step.obs;
+        }
+    }
+    Ok(stream)
+}
+
+/// The `n` consecutive episodes of `quality` in a stream of `returns` (see the module doc).
+pub fn quality_slice(
+    returns: &[f32],
+    quality: Quality,
+    n: usize,
+) -> Result<Range<usize>, DataError> {
+    let len = returns.len();
+    if n == 0 || n > len {
+        return Err(DataError::Invalid(format!(
+            "cannot take {n} episodes of a learner stream of {len}"
+        )));
+    }
+    let mean = |r: Range<usize>| returns[r].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
+    Ok(match quality {
+        Quality::Random => 0..n,
+        Quality::Expert => len - n..len,
+        Quality::Medium => {
+            let half_way = 0.5 * (mean(0..n) + mean(len - n..len));
+            let start = (0..=len - n)
+                .min_by(|&a, &b| {
+                    let da = (mean(a..a + n) - half_way).abs();
+                    let db = (mean(b..b + n) - half_way).abs();
+                    da.total_cmp(&db).then(a.cmp(&b))
+                })
+                .unwrap_or(0);
+            start..start + n
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn medium_is_the_window_half_way_between_first_and_last() {
+        // a learning curve: flat at 0, a ramp to 100, flat at 100
+        let returns: Vec<f32> = (0..30)
+            .map(|i| ((i as f32 - 10.0) * 10.0).clamp(0.0, 100.0))
+            .collect();
+        assert_eq!(quality_slice(&returns, Quality::Random, 3).unwrap(), 0..3);
+        assert_eq!(quality_slice(&returns, Quality::Expert, 3).unwrap(), 27..30);
+        // windows around episode 15 (return 50) average 50
+        assert_eq!(quality_slice(&returns, Quality::Medium, 3).unwrap(), 14..17);
+        assert!(quality_slice(&returns, Quality::Medium, 31).is_err());
+    }
+}

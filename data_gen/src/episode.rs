@@ -6,7 +6,8 @@ use crate::DataError;
 use crate::npz::{Array, ArrayData};
 
 /// One recorded episode: `observations[t]` is seen, `actions[t]` taken, `rewards[t]` received.
-#[derive(Debug, Clone, PartialEq)]
+/// `Default` is the empty episode a rollout starts filling.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Episode {
     /// `T × obs_dim`, row-major.
     pub observations: Vec<f32>,

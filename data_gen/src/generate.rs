@@ -8,7 +8,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use physics_envs::seeding::derive_seed;
 use physics_envs::tasks::maze_goal::Maze2d;
-use physics_envs::{EnvOptions, Problem, RewardVariant, problem};
+use physics_envs::{EnvOptions, Problem, ProblemSpec, RewardVariant, Task, problem};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -246,6 +246,85 @@ fn mean_std_max(values: &[f32]) -> (f32, f32, f32) {
     (mean as f32, var.sqrt() as f32, max)
 }
 
+/// One task's episodes for [`write_task`].
+pub(crate) struct TaskEpisodes<'a> {
+    /// The task.
+    pub task: &'a Task,
+    /// Main data.
+    pub main: &'a [Episode],
+    /// Returns of the main episodes played to the time limit (equal to theirs when not cut).
+    pub full_returns: &'a [f32],
+    /// The separate Trajectory-DT prompt set.
+    pub prompts: &'a [Episode],
+    /// R_random of the normalised score.
+    pub random_return: f32,
+}
+
+/// Writes a task's main and prompt `.npz` into `staging` and returns its manifest record.
+pub(crate) fn write_task(
+    staging: &Staging,
+    spec: &ProblemSpec,
+    d: TaskEpisodes<'_>,
+) -> Result<TaskRecord, DataError> {
+    let write = |name: String, set: &[Episode]| -> Result<(String, String), DataError> {
+        let arrays = TaskArrays::from_episodes(set, spec.obs_dim, spec.act_dim);
+        let bytes = npz::encode(&arrays.to_arrays(), Path::new(&name))?;
+        Ok((staging.write(&name, &bytes)?, name))
+    };
+    let (sha256, file) = write(format!("task_{:02}.npz", d.task.index), d.main)?;
+    let (prompt_sha256, prompt_file) =
+        write(format!("task_{:02}_prompt.npz", d.task.index), d.prompts)?;
+    let returns: Vec<f32> = d.main.iter().map(Episode::ret).collect();
+    let (return_mean, return_std, return_max) = mean_std_max(&returns);
+    let (full_return_mean, _, full_return_max) = mean_std_max(d.full_returns);
+    Ok(TaskRecord {
+        index: d.task.index,
+        param: d.task.param.clone(),
+        split: d.task.split,
+        file,
+        sha256,
+        episodes: d.main.len(),
+        transitions: d.main.iter().map(Episode::len).sum(),
+        return_mean,
+        return_std,
+        return_max,
+        full_return_mean,
+        full_return_max,
+        random_return: d.random_return,
+        success_rate: d.main.iter().filter(|e| e.success).count() as f32 / d.main.len() as f32,
+        prompt_file,
+        prompt_sha256,
+        prompt_episodes: d.prompts.len(),
+    })
+}
+
+/// The manifest of a dataset generated for `cfg` by `generator`.
+pub(crate) fn manifest(
+    spec: &ProblemSpec,
+    cfg: &GenConfig,
+    reward: RewardVariant,
+    generator: &str,
+    faulted_episodes: usize,
+    tasks: Vec<TaskRecord>,
+) -> Manifest {
+    Manifest {
+        format_version: FORMAT_VERSION,
+        problem: spec.id.clone(),
+        quality: cfg.quality.to_string(),
+        reward,
+        generator: generator.to_string(),
+        seed: cfg.seed,
+        crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        obs_dim: spec.obs_dim,
+        act_dim: spec.act_dim,
+        task_dim: spec.task_dim,
+        episode_len: spec.episode_len,
+        episodes_per_task: cfg.episodes,
+        faulted_episodes,
+        tasks,
+    }
+}
+
 /// Generates the dataset `cfg` describes into `out`, atomically: on any error, or if the
 /// process dies, `out` is left as it was.
 pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenReport, DataError> {
@@ -301,56 +380,21 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         solved += main.iter().filter(|o| o.solved).count();
         main_total += main.len();
         let episodes = |set: &[Outcome]| set.iter().map(|o| o.episode.clone()).collect::<Vec<_>>();
-        let write = |name: String, set: &[Outcome]| -> Result<(String, String), DataError> {
-            let arrays = TaskArrays::from_episodes(&episodes(set), spec.obs_dim, spec.act_dim);
-            let bytes = npz::encode(&arrays.to_arrays(), Path::new(&name))?;
-            Ok((staging.write(&name, &bytes)?, name))
-        };
-        let (sha256, file) = write(format!("task_{:02}.npz", task.index), main)?;
-        let (prompt_sha256, prompt_file) =
-            write(format!("task_{:02}_prompt.npz", task.index), prompts)?;
-        let returns: Vec<f32> = main.iter().map(|o| o.episode.ret()).collect();
-        let (return_mean, return_std, return_max) = mean_std_max(&returns);
         let full_returns: Vec<f32> = main.iter().map(|o| o.full_return).collect();
-        let (full_return_mean, _, full_return_max) = mean_std_max(&full_returns);
         let random_returns: Vec<f32> = randoms.iter().map(|o| o.full_return).collect();
-        records.push(TaskRecord {
-            index: task.index,
-            param: task.param.clone(),
-            split: task.split,
-            file,
-            sha256,
-            episodes: main.len(),
-            transitions: main.iter().map(|o| o.episode.len()).sum(),
-            return_mean,
-            return_std,
-            return_max,
-            full_return_mean,
-            full_return_max,
-            random_return: mean_std_max(&random_returns).0,
-            success_rate: main.iter().filter(|o| o.episode.success).count() as f32
-                / main.len() as f32,
-            prompt_file,
-            prompt_sha256,
-            prompt_episodes: prompts.len(),
-        });
+        records.push(write_task(
+            &staging,
+            &spec,
+            TaskEpisodes {
+                task,
+                main: &episodes(main),
+                full_returns: &full_returns,
+                prompts: &episodes(prompts),
+                random_return: mean_std_max(&random_returns).0,
+            },
+        )?);
     }
-    let manifest = Manifest {
-        format_version: FORMAT_VERSION,
-        problem: spec.id.clone(),
-        quality: cfg.quality.to_string(),
-        reward,
-        generator: generator.to_string(),
-        seed: cfg.seed,
-        crate_version: env!("CARGO_PKG_VERSION").to_string(),
-        obs_dim: spec.obs_dim,
-        act_dim: spec.act_dim,
-        task_dim: spec.task_dim,
-        episode_len: spec.episode_len,
-        episodes_per_task: cfg.episodes,
-        faulted_episodes: faults,
-        tasks: records,
-    };
+    let manifest = manifest(&spec, cfg, reward, generator, faults, records);
     let dir = staging.commit(&manifest)?;
     Ok(GenReport {
         manifest,

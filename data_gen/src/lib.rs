@@ -14,6 +14,7 @@ pub mod manifest;
 pub mod npz;
 pub mod policy;
 pub mod rollout;
+pub mod sac_gen;
 pub mod sac_stream;
 pub mod training;
 
@@ -22,4 +23,5 @@ pub use episode::{Episode, TaskArrays};
 pub use error::DataError;
 pub use generate::{GenConfig, GenReport, Quality, generate};
 pub use manifest::{Manifest, TaskRecord};
+pub use sac_gen::{SacGenConfig, generate_sac};
 pub use training::StateStatsSource;

@@ -39,7 +39,8 @@ pub struct TaskRecord {
     /// score. Equals `return_max` when no episode was cut.
     pub full_return_max: f32,
     /// Mean return of 100 uniform-random-action episodes of full length: R_random of the
-    /// normalised score.
+    /// normalised score. For SAC data (`generator = "sac-learner-stream"`) the mean of the
+    /// learner's random window, its uniform-random warm-up.
     pub random_return: f32,
     /// Fraction of episodes in `file` in which the success test held at some step.
     pub success_rate: f32,

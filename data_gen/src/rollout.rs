@@ -38,13 +38,7 @@ pub fn run_episode(
 ) -> Result<Rollout, DataError> {
     let mut obs = env.reset(env_seed);
     policy.reset(policy_seed);
-    let mut episode = Episode {
-        observations: Vec::new(),
-        actions: Vec::new(),
-        rewards: Vec::new(),
-        terminated: false,
-        success: false,
-    };
+    let mut episode = Episode::default();
     let mut solved_at = None;
     let mut full_return = 0.0f32;
     loop {

@@ -15,6 +15,7 @@
 
 use std::ops::Range;
 
+use indicatif::ProgressBar;
 use model::sac::{Sac, SacConfig};
 use physics_envs::seeding::derive_seed;
 use physics_envs::{EnvOptions, Problem};
@@ -33,8 +34,8 @@ pub struct LearnerStream {
 }
 
 /// Trains SAC on task `task` for at least `steps` environment steps (the episode running at
-/// the budget is finished), recording every episode. Episode `e` resets with
-/// `derive_seed(seed, [task, e])`; the learner is seeded by `sac.seed`.
+/// the budget is finished), recording every episode; `bar` advances by each episode's steps.
+/// Episode `e` resets with `derive_seed(seed, [task, e])`; the learner is seeded by `sac.seed`.
 pub fn learn_task(
     problem: &dyn Problem,
     task: usize,
@@ -42,6 +43,7 @@ pub fn learn_task(
     sac: SacConfig,
     steps: u64,
     seed: u64,
+    bar: &ProgressBar,
 ) -> Result<LearnerStream, DataError> {
     let mut env = problem.make_env(task, options)?;
     let mut learner = Sac::new(sac, env.obs_dim(), env.act_dim());
@@ -54,13 +56,8 @@ pub fn learn_task(
     while stream.env_steps < steps {
         let mut obs = env.reset(derive_seed(seed, &[task as u64, index]));
         index += 1;
-        let mut episode = Episode {
-            observations: Vec::new(),
-            actions: Vec::new(),
-            rewards: Vec::new(),
-            terminated: false,
-            success: false,
-        };
+        let start = stream.env_steps;
+        let mut episode = Episode::default();
         loop {
             let action = learner.act(&obs);
             let step = env.step(&action)?;
@@ -82,6 +79,7 @@ pub fn learn_task(
             }
             obs = step.obs;
         }
+        bar.inc(stream.env_steps - start);
     }
     Ok(stream)
 }

@@ -3,6 +3,7 @@
 
 use data_gen::Quality;
 use data_gen::sac_stream::{LearnerStream, learn_task, quality_slice};
+use indicatif::ProgressBar;
 use model::sac::SacConfig;
 use physics_envs::tasks::maze_goal::Maze2d;
 use physics_envs::{EnvOptions, RewardVariant};
@@ -15,7 +16,7 @@ fn run(seed: u64) -> LearnerStream {
         .batch_size(32)
         .learning_starts(600);
     let options = EnvOptions::default().reward(RewardVariant::Dense);
-    learn_task(&maze, 3, options, sac, 1500, seed).unwrap()
+    learn_task(&maze, 3, options, sac, 1500, seed, &ProgressBar::hidden()).unwrap()
 }
 
 #[test]

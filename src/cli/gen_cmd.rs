@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use data_gen::{GenConfig, Quality, generate};
+use data_gen::{GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac};
 use physics_envs::RewardVariant;
 
 use super::progress::bar;
@@ -15,9 +15,19 @@ pub struct GenArgs {
     /// Problem id (see `mpdt info`).
     #[arg(long = "env")]
     env: String,
-    /// Data quality: expert, medium or random.
+    /// Data quality: expert, medium, random, or (cheetah-vel, ant-dir) all. Medium and expert
+    /// locomotion data are slices of per-task SAC learners' episode streams; then `--out` is a
+    /// root holding `streams/` (per-task checkpoints: re-running resumes) and one dataset per
+    /// quality (`random/`, `medium/`, `expert/`).
     #[arg(long, default_value = "expert")]
     quality: String,
+    /// SAC preset for locomotion medium/expert data: default (CleanRL SAC, 100k steps per
+    /// task) or quick (seconds; for tests).
+    #[arg(long, default_value = "default")]
+    preset: String,
+    /// Override the SAC training steps per task.
+    #[arg(long)]
+    steps_per_task: Option<u64>,
     /// Episodes per task (paper: 100 for maze2d).
     #[arg(long, default_value_t = 100)]
     episodes: usize,
@@ -47,21 +57,63 @@ pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
     }
 }
 
+/// Whether `--quality` on `env` asks for SAC learner data.
+fn uses_sac(env: &str, quality: &str) -> bool {
+    matches!(env, "cheetah-vel" | "ant-dir") && quality != "random"
+}
+
 /// Runs the generation and prints a per-task summary.
 pub fn run(args: &GenArgs) -> anyhow::Result<()> {
+    let reward = args.reward.as_deref().map(parse_reward).transpose()?;
+    if uses_sac(&args.env, &args.quality) {
+        return run_sac(args, reward);
+    }
     let quality: Quality = args.quality.parse()?;
     let mut cfg = GenConfig::new(&args.env, quality)
         .episodes(args.episodes)
         .prompt_episodes(args.prompt_episodes)
         .random_episodes(args.random_episodes)
         .seed(args.seed);
-    if let Some(r) = &args.reward {
-        cfg = cfg.reward(parse_reward(r)?);
+    if let Some(r) = reward {
+        cfg = cfg.reward(r);
     }
     let progress = bar(0, "episodes");
     let report = generate(&cfg, &args.out, &progress)
         .with_context(|| format!("mpdt gen --env {}", args.env))?;
     progress.finish_and_clear();
+    print_report(&report);
+    Ok(())
+}
+
+/// SAC medium/expert/all data for a locomotion problem.
+fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> {
+    let qualities = match args.quality.as_str() {
+        "all" => vec![Quality::Random, Quality::Medium, Quality::Expert],
+        q => vec![q.parse()?],
+    };
+    let mut cfg = match args.preset.as_str() {
+        "default" => SacGenConfig::new(&args.env),
+        "quick" => SacGenConfig::quick(&args.env),
+        other => anyhow::bail!("unknown preset '{other}' (known: default, quick)"),
+    }
+    .seed(args.seed);
+    if let Some(steps) = args.steps_per_task {
+        cfg = cfg.steps_per_task(steps);
+    }
+    if let Some(r) = reward {
+        cfg = cfg.reward(r);
+    }
+    let progress = bar(0, "env steps (all tasks)");
+    let reports = generate_sac(&cfg, &qualities, &args.out, &progress)
+        .with_context(|| format!("mpdt gen --env {}", args.env))?;
+    progress.finish_and_clear();
+    for report in &reports {
+        print_report(report);
+    }
+    Ok(())
+}
+
+fn print_report(report: &GenReport) {
     let m = &report.manifest;
     println!(
         "task  split  param           return_mean  return_max  full_return_max  random_return  success"
@@ -93,5 +145,4 @@ pub fn run(args: &GenArgs) -> anyhow::Result<()> {
         report.seconds,
         report.env_steps as f64 / report.seconds
     );
-    Ok(())
 }

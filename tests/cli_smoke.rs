@@ -105,6 +105,24 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
         &["gen", "--env", "maze2d", "--reward", "shaped", "--out", out],
         "unknown reward variant 'shaped'",
     );
+    fails_with_one_line(
+        &[
+            "gen",
+            "--env",
+            "cheetah-vel",
+            "--quality",
+            "all",
+            "--preset",
+            "fast",
+            "--out",
+            out,
+        ],
+        "unknown preset 'fast'",
+    );
+    fails_with_one_line(
+        &["gen", "--env", "maze2d", "--quality", "all", "--out", out],
+        "unknown quality 'all'",
+    );
     let file = root.path().join("file");
     std::fs::write(&file, "x").unwrap();
     let under_file = file.join("ds");

@@ -364,6 +364,10 @@ impl ArticulatedModel {
                 parent: body(h.parent),
                 child,
                 axis: joint.joint.local_frame2.rotation * Vector::X,
+                range: h.range,
+                // Unset only in the load-time build that measures it, which never steps; NaN
+                // would turn any use into a reported fault.
+                inv_weight: self.inv_weight.get(dofs.len()).copied().unwrap_or(f32::NAN),
             });
         }
         let root_dof = world
@@ -383,10 +387,8 @@ impl ArticulatedModel {
             root_dof,
             hinges: dofs,
             actuators: self.actuators.clone(),
-            ranges: self.hinges.iter().map(|h| h.range).collect(),
             limits: self.physics.limits,
             dt: self.timestep,
-            inv_weight: self.inv_weight.clone(),
             torques: vec![0.0; self.hinges.len()],
         };
         art.set_state(qpos, qvel);
@@ -403,6 +405,10 @@ struct HingeLink {
     child: RigidBodyHandle,
     /// The hinge axis in the child's frame.
     axis: Vector,
+    /// Joint range [lo, hi], rad.
+    range: [f32; 2],
+    /// Inverse inertia at qpos0 (MuJoCo's `dof_invweight0`), for the soft limit.
+    inv_weight: f32,
 }
 
 /// A built robot in its own world.
@@ -417,10 +423,8 @@ pub struct Articulation {
     root_dof: usize,
     hinges: Vec<HingeLink>,
     actuators: Vec<ActuatorSpec>,
-    ranges: Vec<[f32; 2]>,
     limits: SoftLimit,
     dt: f32,
-    inv_weight: Vec<f32>,
     torques: Vec<f32>,
 }
 
@@ -440,13 +444,6 @@ impl Articulation {
             .get_multibody_mut(self.multibody)
             .expect("multibody exists");
         (&mut self.world.bodies, mb)
-    }
-
-    fn multibody_mut(&mut self) -> &mut Multibody {
-        self.world
-            .multibody_joints
-            .get_multibody_mut(self.multibody)
-            .expect("multibody exists")
     }
 
     /// Places the robot in state (`qpos`, `qvel`), MuJoCo layouts, as seen from the nominal
@@ -469,9 +466,14 @@ impl Articulation {
             disp[h.dof] = q;
         }
         let root_rotation = *self.world.bodies[self.root_body].rotation();
-        let hinges = self.hinges.clone();
         let (root, root_dof) = (self.root, self.root_dof);
-        let mb = self.multibody_mut();
+        // Field borrows, not `bodies_and_multibody`: the hinges are read while the multibody
+        // is written.
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("multibody exists");
         mb.apply_displacements(&disp);
         let mut v = mb.generalized_velocity_mut();
         v.fill(0.0);
@@ -491,7 +493,7 @@ impl Articulation {
                 }
             }
         }
-        for (h, &qd) in hinges.iter().zip(&qvel[nv..]) {
+        for (h, &qd) in self.hinges.iter().zip(&qvel[nv..]) {
             v[h.dof] = qd;
         }
         let (bodies, mb) = self.bodies_and_multibody();
@@ -616,24 +618,17 @@ impl Articulation {
         for (a, &u) in self.actuators.iter().zip(ctrl) {
             self.torques[a.hinge] += a.gear * u.clamp(a.ctrl_range[0], a.ctrl_range[1]);
         }
-        let mb = self.multibody();
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .expect("multibody exists");
         let v = mb.generalized_velocity();
-        let limit_torques: Vec<f32> = (0..self.hinges.len())
-            .map(|i| {
-                let h = &self.hinges[i];
-                let q = mb.link(h.link).expect("hinge link").joint().coords()[3];
-                self.limits.torque(
-                    self.ranges[i],
-                    q,
-                    v[h.dof],
-                    self.inv_weight[i],
-                    self.torques[i],
-                    self.dt,
-                )
-            })
-            .collect();
-        for (t, l) in self.torques.iter_mut().zip(limit_torques) {
-            *t += l;
+        for (h, tau) in self.hinges.iter().zip(&mut self.torques) {
+            let q = mb.link(h.link).expect("hinge link").joint().coords()[3];
+            *tau += self
+                .limits
+                .torque(h.range, q, v[h.dof], h.inv_weight, *tau, self.dt);
         }
         // Torques persist in rapier until reset; every link is some hinge's child or parent.
         for h in &self.hinges {
@@ -649,8 +644,17 @@ impl Articulation {
         if !self.world.quarantine().is_empty() {
             return Err(Fault::Quarantined);
         }
-        let v = self.multibody().generalized_velocity();
-        if v.iter().all(|x| x.is_finite()) && self.qpos().iter().all(|x| x.is_finite()) {
+        let mb = self.multibody();
+        let finite = mb.generalized_velocity().iter().all(|x| x.is_finite())
+            && mb
+                .links()
+                .all(|l| l.joint().coords().iter().all(|x| x.is_finite()))
+            && self.world.bodies[self.root_body]
+                .position()
+                .translation
+                .is_finite()
+            && self.world.bodies[self.root_body].rotation().is_finite();
+        if finite {
             Ok(())
         } else {
             Err(Fault::NonFiniteState)

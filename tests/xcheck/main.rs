@@ -203,6 +203,7 @@ fn check_dynamics(
     report: &mut Report,
     name: &'static str,
     problem: &dyn Problem,
+    nominal: Box<dyn Env>,
     file: &str,
     body_z: impl Fn(&[f32]) -> f32,
     protocol: &Protocol,
@@ -215,7 +216,7 @@ fn check_dynamics(
         &json!({"kind": "settle", "model": asset(file), "body": "torso", "steps": 200, "frame_skip": protocol.frame_skip}),
     );
     let theirs = floats(&answer["heights"]);
-    let ours = settle_heights(problem, &body_z);
+    let ours = settle_heights(nominal, &body_z);
     // The settled height is asserted (issue 5's target); the way there is reported: the ant's
     // feet slide out sooner in rapier than in MuJoCo.
     for t in [10, 50] {
@@ -319,25 +320,11 @@ fn check_dynamics(
     );
 }
 
-/// Torso heights over 200 zero-action steps from the nominal pose.
-fn settle_heights(problem: &dyn Problem, body_z: &impl Fn(&[f32]) -> f32) -> Vec<f32> {
-    let id = problem.spec().id.as_str();
-    let mut env: Box<dyn Env> = match id {
-        "cheetah-vel" => {
-            let p = CheetahVel::load().unwrap();
-            let mut e = p.task_env(0).unwrap();
-            e.set_state(&p.model().qpos0(), &vec![0.0; p.model().nv()]);
-            Box::new(e)
-        }
-        _ => {
-            let p = AntDir::load().unwrap();
-            let mut e = p.task_env(0).unwrap();
-            e.set_state(&p.model().qpos0(), &vec![0.0; p.model().nv()]);
-            Box::new(e)
-        }
-    };
+/// Torso heights over 200 zero-action steps of `env`, placed in the nominal pose.
+fn settle_heights(mut env: Box<dyn Env>, body_z: &impl Fn(&[f32]) -> f32) -> Vec<f32> {
+    let zero = vec![0.0; env.act_dim()];
     (0..200)
-        .map(|_| body_z(&env.step(&vec![0.0; problem.spec().act_dim]).unwrap().obs))
+        .map(|_| body_z(&env.step(&zero).unwrap().obs))
         .collect()
 }
 
@@ -639,10 +626,15 @@ fn main_checks() -> Report {
     );
     check_model(&mut report, "ant", ant.model(), "assets/ant_dir/ant.xml");
     check_rewards(&mut report, &cheetah, &ant);
+    let mut cheetah_nominal = cheetah.task_env(0).unwrap();
+    cheetah_nominal.set_state(&cheetah.model().qpos0(), &vec![0.0; cheetah.model().nv()]);
+    let mut ant_nominal = ant.task_env(0).unwrap();
+    ant_nominal.set_state(&ant.model().qpos0(), &vec![0.0; ant.model().nv()]);
     check_dynamics(
         &mut report,
         "cheetah",
         &cheetah,
+        Box::new(cheetah_nominal),
         "assets/cheetah_vel/half_cheetah.xml",
         |obs| obs[19],
         &Protocol {
@@ -655,6 +647,7 @@ fn main_checks() -> Report {
         &mut report,
         "ant",
         &ant,
+        Box::new(ant_nominal),
         "assets/ant_dir/ant.xml",
         |obs| obs[0],
         &Protocol {

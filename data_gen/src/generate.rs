@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::Staging;
+use crate::experts::metaworld::{MetaWorldExpert, ScriptedTask};
 use crate::experts::waypoint::WaypointExpert;
 use crate::manifest::FORMAT_VERSION;
 use crate::policy::{Policy, UniformRandom};
@@ -165,6 +166,17 @@ fn policy_for(
         ("maze2d", Quality::Medium) => Err(DataError::Invalid(
             "maze2d has no medium quality: the paper trains maze2d on the waypoint expert only (available: expert, random)".into(),
         )),
+        ("ml1-reach" | "ml1-push" | "ml1-pick-place", Quality::Expert) => {
+            let task = match id {
+                "ml1-reach" => ScriptedTask::Reach,
+                "ml1-push" => ScriptedTask::Push,
+                _ => ScriptedTask::PickPlace,
+            };
+            Ok((
+                Box::new(move || Box::new(MetaWorldExpert::new(task))),
+                "metaworld-scripted-policy",
+            ))
+        }
         (id, q) => Err(DataError::Invalid(format!("no {q} generator for '{id}' yet"))),
     }
 }

@@ -49,3 +49,21 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
         message: e.to_string(),
     })
 }
+
+/// `assets/sawyer/sawyer.urdf`: the Sawyer arm with Meta-World's two-finger gripper.
+pub const SAWYER_URDF: (&str, &str) = (
+    "assets/sawyer/sawyer.urdf",
+    include_str!("../../assets/sawyer/sawyer.urdf"),
+);
+
+/// `assets/sawyer/scene.toml`: physics, mocap, gripper, table, walls and puck of the scene.
+pub const SAWYER_SCENE: (&str, &str) = (
+    "assets/sawyer/scene.toml",
+    include_str!("../../assets/sawyer/scene.toml"),
+);
+
+/// `assets/ml1/tasks.toml`: the 50 ML1 tasks (object and goal positions) and the split.
+pub const ML1_TASKS: (&str, &str) = (
+    "assets/ml1/tasks.toml",
+    include_str!("../../assets/ml1/tasks.toml"),
+);

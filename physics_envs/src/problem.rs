@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
+use crate::tasks::ml1::{Ml1, Ml1Kind};
 use crate::{Env, ProblemError};
 
 /// The problem ids, in the paper's order of presentation.
@@ -159,7 +160,14 @@ pub trait Problem: Send + Sync {
 }
 
 /// The ids whose environments exist.
-pub const IMPLEMENTED: [&str; 3] = ["cheetah-vel", "ant-dir", "maze2d"];
+pub const IMPLEMENTED: [&str; 6] = [
+    "cheetah-vel",
+    "ant-dir",
+    "ml1-reach",
+    "ml1-push",
+    "ml1-pick-place",
+    "maze2d",
+];
 
 /// Looks a problem up by id.
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
@@ -167,6 +175,9 @@ pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
         "cheetah-vel" => Ok(Box::new(CheetahVel::load()?)),
         "ant-dir" => Ok(Box::new(AntDir::load()?)),
         "maze2d" => Ok(Box::new(Maze2d::load()?)),
+        "ml1-reach" => Ok(Box::new(Ml1::load(Ml1Kind::Reach)?)),
+        "ml1-push" => Ok(Box::new(Ml1::load(Ml1Kind::Push)?)),
+        "ml1-pick-place" => Ok(Box::new(Ml1::load(Ml1Kind::PickPlace)?)),
         known if PROBLEM_IDS.contains(&known) => Err(ProblemError::NotImplemented {
             id: id.to_string(),
             implemented: IMPLEMENTED.join(", "),

@@ -1,4 +1,5 @@
 //! Scripted experts, one file per task family.
 
 pub mod grid_plan;
+pub mod metaworld;
 pub mod waypoint;

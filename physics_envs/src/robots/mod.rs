@@ -2,4 +2,5 @@
 
 pub mod articulated;
 pub mod point_maze;
+pub mod sawyer;
 pub mod soft_limit;

@@ -4,3 +4,5 @@ pub mod ant_dir;
 pub mod cheetah_vel;
 pub mod locomotion;
 pub mod maze_goal;
+pub mod metaworld_reward;
+pub mod ml1;

@@ -1,0 +1,93 @@
+//! Meta-World's scripted policies for reach, push and pick-place.
+//!
+//! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place}_v2_policy.py` via
+//! reference/env_facts.md §4–6. Each policy picks a target point from the hand and puck
+//! positions in the observation, moves the hand towards it with a proportional gain (the env
+//! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
+//! (obs[36:39] = 0), so the policies read it from the privileged state, as the issue demands
+//! and as Meta-World's policies would from a goal-visible observation.
+
+use physics_envs::Privileged;
+
+use crate::policy::Policy;
+
+/// Which scripted policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScriptedTask {
+    /// `SawyerReachV2Policy`.
+    Reach,
+    /// `SawyerPushV2Policy`.
+    Push,
+    /// `SawyerPickPlaceV2Policy`.
+    PickPlace,
+}
+
+/// The policies aim 5 mm behind the puck's centre in x.
+const PUCK_OFFSET_X: f32 = -0.005;
+
+/// A Meta-World scripted expert.
+pub struct MetaWorldExpert {
+    task: ScriptedTask,
+}
+
+impl MetaWorldExpert {
+    /// The scripted policy of `task`.
+    pub fn new(task: ScriptedTask) -> Self {
+        Self { task }
+    }
+
+    /// (target point, proportional gain, grip) for the current observation.
+    fn plan(&self, hand: [f32; 3], puck: [f32; 3], opening: f32, goal: [f32; 3]) -> ([f32; 3], f32, f32) {
+        let aim = [puck[0] + PUCK_OFFSET_X, puck[1], puck[2]];
+        let xy = ((hand[0] - aim[0]).powi(2) + (hand[1] - aim[1]).powi(2)).sqrt();
+        let above = |dz: f32| [aim[0], aim[1], aim[2] + dz];
+        match self.task {
+            ScriptedTask::Reach => (goal, 5.0, 0.0),
+            ScriptedTask::Push => {
+                let target = if xy > 0.02 {
+                    above(0.2)
+                } else if (hand[2] - aim[2]).abs() > 0.04 {
+                    above(0.03)
+                } else {
+                    goal
+                };
+                let grip = if xy > 0.02 || (hand[2] - aim[2]).abs() > 0.10 {
+                    0.0
+                } else {
+                    0.6
+                };
+                (target, 10.0, grip)
+            }
+            ScriptedTask::PickPlace => {
+                let target = if xy > 0.02 {
+                    above(0.1)
+                } else if (hand[2] - aim[2]).abs() > 0.05 && aim[2] < 0.04 {
+                    above(0.03)
+                } else if opening > 0.73 {
+                    hand
+                } else {
+                    goal
+                };
+                let d = (0..3).map(|k| (hand[k] - puck[k]).powi(2)).sum::<f32>().sqrt();
+                let grip = if d < 0.07 { 1.0 } else { 0.0 };
+                (target, 10.0, grip)
+            }
+        }
+    }
+}
+
+impl Policy for MetaWorldExpert {
+    fn reset(&mut self, _seed: u64) {}
+
+    fn act(&mut self, obs: &[f32], state: &Privileged) -> Vec<f32> {
+        let hand = [obs[0], obs[1], obs[2]];
+        let puck = [obs[4], obs[5], obs[6]];
+        let goal = [state.goal[0], state.goal[1], state.goal[2]];
+        let (target, gain, grip) = self.plan(hand, puck, obs[3], goal);
+        let mut action: Vec<f32> = (0..3)
+            .map(|k| (gain * (target[k] - hand[k])).clamp(-1.0, 1.0))
+            .collect();
+        action.push(grip);
+        action
+    }
+}

@@ -1,0 +1,741 @@
+//! The Meta-World v2 Sawyer scene on rapier3d: the URDF arm as one multibody, a mocap weld on
+//! the hand, two position-controlled fingers, the table, the walls and the puck.
+//!
+//! | | |
+//! |---|---|
+//! | arm | `assets/sawyer/sawyer.urdf` via rapier3d-urdf, fixed base; 7 hinges (damping 10, armature 0.001) |
+//! | hand control | a kinematic `mocap` body welded to `hand` by a soft fixed joint (8.4 Hz, MuJoCo's solref 0.02) |
+//! | gripper | slide joints `r_close` / `l_close`, force = 400·(ctrl − q), armature 100, damping 1000 |
+//! | contacts | gripper base, claws and pads against table, walls and puck; Max friction combine |
+//! | timestep | 0.0025 s, 5 physics steps per env step |
+//!
+//! Source: Meta-World `objects/assets/xyz_base.xml`, `scene/basic_scene.xml`,
+//! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`) via
+//! reference/env_facts.md §3; values in `assets/sawyer/scene.toml`.
+//!
+//! Deliberate deviations: one rapier step of 0.0125 s with 3 solver substeps stands in for
+//! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix once per step, which
+//! is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
+//! README "Sawyer physics"); the contact softness is rapier's default (60 Hz, ζ 10) because the
+//! spring MuJoCo's solref maps to lets the pads bounce off the puck; the puck is a 16-sided prism
+//! (see [`puck_collider`]); the reset starts from the arm pose Meta-World's reset ends in instead
+//! of the straight arm (see `scene.toml`), and the result of that reset, identical for every
+//! task because Meta-World has no reset noise, is computed once per model ([`SawyerModel::home`]);
+//! rapier has no torsional friction, so condim 4 acts as condim 3.
+
+use std::path::Path;
+
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs};
+use serde::Deserialize;
+
+use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
+use crate::{Fault, ProblemError};
+
+/// `[physics]` of the scene file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenePhysics {
+    /// Physics timestep, s.
+    pub timestep: f32,
+    /// Physics steps per environment step.
+    pub frame_skip: usize,
+    /// Gravity, m/s².
+    pub gravity: [f32; 3],
+    /// rapier solver iterations per physics step.
+    pub solver_iterations: usize,
+    /// Contact spring natural frequency, Hz.
+    pub contact_hz: f32,
+    /// Contact spring damping ratio.
+    pub contact_damping_ratio: f32,
+}
+
+/// `[arm]`: the seven hinges.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmParams {
+    /// Joint damping, N·m·s/rad.
+    pub damping: f32,
+    /// Joint armature, kg·m².
+    pub armature: f32,
+    /// The arm pose the reset procedure starts from, rad.
+    pub reset_qpos: [f32; 7],
+}
+
+/// `[mocap]`: the welded target that moves the hand.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MocapParams {
+    /// Weld spring natural frequency, Hz.
+    pub weld_hz: f32,
+    /// Weld spring damping ratio.
+    pub weld_damping_ratio: f32,
+    /// Metres of mocap motion per unit of action per env step.
+    pub action_scale: f32,
+    /// Lower bound of the mocap position.
+    pub low: [f32; 3],
+    /// Upper bound of the mocap position.
+    pub high: [f32; 3],
+    /// Mocap orientation (w, x, y, z).
+    pub quat: [f32; 4],
+    /// Iterations of the hand reset.
+    pub reset_iterations: usize,
+    /// Where the hand reset puts the mocap.
+    pub hand_init: [f32; 3],
+}
+
+/// `[gripper]`: the finger actuators and sites.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperParams {
+    /// Position-actuator gain, N/m.
+    pub kp: f32,
+    /// Slide-joint damping, N·s/m.
+    pub damping: f32,
+    /// Slide-joint armature, kg.
+    pub armature: f32,
+    /// The end-effector site in each claw's frame.
+    pub site_offset: [f32; 3],
+    /// Site distance that reads as a fully open gripper.
+    pub opening_scale: f32,
+}
+
+/// `[friction]`: Coulomb coefficients.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionParams {
+    /// Table, walls, claws and gripper base.
+    pub default: f32,
+    /// Finger pads.
+    pub pad: f32,
+    /// The puck.
+    pub puck: f32,
+}
+
+/// A fixed box of the scene.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Centre, world frame.
+    pub center: [f32; 3],
+    /// Half extents.
+    pub half_extents: [f32; 3],
+}
+
+/// `[floor]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorSpec {
+    /// Height of the floor plane.
+    pub height: f32,
+}
+
+/// `[puck]`: the object of reach, push and pick-place.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PuckParams {
+    /// Cylinder radius.
+    pub radius: f32,
+    /// Cylinder half height.
+    pub half_height: f32,
+    /// Mass, kg.
+    pub mass: f32,
+    /// Principal inertia, kg·m².
+    pub diag_inertia: [f32; 3],
+    /// Rest position before a task places it.
+    pub position: [f32; 3],
+}
+
+/// The whole scene file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneParams {
+    /// Physics settings.
+    pub physics: ScenePhysics,
+    /// Arm joints.
+    pub arm: ArmParams,
+    /// Mocap weld.
+    pub mocap: MocapParams,
+    /// Fingers.
+    pub gripper: GripperParams,
+    /// Frictions.
+    pub friction: FrictionParams,
+    /// The table.
+    pub table: BoxSpec,
+    /// The retaining walls.
+    pub wall: Vec<BoxSpec>,
+    /// The floor.
+    pub floor: FloorSpec,
+    /// The puck.
+    pub puck: PuckParams,
+}
+
+impl SceneParams {
+    /// Parses the embedded `assets/sawyer/scene.toml`.
+    pub fn load() -> Result<Self, ProblemError> {
+        parse_toml(SAWYER_SCENE)
+    }
+}
+
+/// The arm's joint names in DoF order.
+pub const ARM_JOINTS: [&str; 7] = [
+    "right_j0", "right_j1", "right_j2", "right_j3", "right_j4", "right_j5", "right_j6",
+];
+/// The finger joints: right, left.
+pub const FINGER_JOINTS: [&str; 2] = ["r_close", "l_close"];
+
+/// Collision groups: robot, puck, static scenery.
+const ROBOT: Group = Group::GROUP_1;
+const PUCK: Group = Group::GROUP_2;
+const STATIC: Group = Group::GROUP_3;
+
+/// The floor is a large box under `floor.height` (MuJoCo's plane), m.
+const FLOOR_HALF_SIZE: f32 = 5.0;
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
+
+fn vec3(v: [f32; 3]) -> Vector {
+    Vector::new(v[0], v[1], v[2])
+}
+
+/// The arm and gripper state after the hand reset: the start of every episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HomeState {
+    /// Generalised coordinates of the multibody (rapier DoF order).
+    pub coords: Vec<f32>,
+    /// Generalised velocities.
+    pub velocities: Vec<f32>,
+    /// The mocap position.
+    pub mocap: [f32; 3],
+}
+
+/// The parsed robot and scene, and the reset state derived from them.
+#[derive(Clone)]
+pub struct SawyerModel {
+    params: SceneParams,
+    robot: UrdfRobot,
+    link_names: Vec<String>,
+    joint_names: Vec<String>,
+    home: HomeState,
+}
+
+impl SawyerModel {
+    /// Parses the embedded URDF and scene file and runs the hand reset once.
+    pub fn load() -> Result<Self, ProblemError> {
+        Self::with_params(SceneParams::load()?)
+    }
+
+    /// The embedded URDF with scene parameters `params` (for calibration and tests).
+    pub fn with_params(params: SceneParams) -> Result<Self, ProblemError> {
+        let (robot, urdf) = load_urdf(SAWYER_URDF.1, &params).map_err(|message| {
+            ProblemError::Asset {
+                file: SAWYER_URDF.0.to_string(),
+                message,
+            }
+        })?;
+        let link_names = robot
+            .links
+            .iter()
+            .map(|l| urdf.links[l.urdf_link_index].name.clone())
+            .collect::<Vec<_>>();
+        let joint_names = robot
+            .joints
+            .iter()
+            .map(|j| urdf.joints[j.urdf_joint_index].name.clone())
+            .collect::<Vec<_>>();
+        for name in ARM_JOINTS.iter().chain(&FINGER_JOINTS) {
+            if !joint_names.iter().any(|j| j == name) {
+                return Err(ProblemError::Asset {
+                    file: SAWYER_URDF.0.to_string(),
+                    message: format!("joint '{name}' missing"),
+                });
+            }
+        }
+        for name in ["hand", "rightclaw", "leftclaw", "rightpad", "leftpad"] {
+            if !link_names.iter().any(|l| l == name) {
+                return Err(ProblemError::Asset {
+                    file: SAWYER_URDF.0.to_string(),
+                    message: format!("link '{name}' missing"),
+                });
+            }
+        }
+        let mut model = Self {
+            params,
+            robot,
+            link_names,
+            joint_names,
+            home: HomeState {
+                coords: Vec::new(),
+                velocities: Vec::new(),
+                mocap: [0.0; 3],
+            },
+        };
+        model.home = model.run_hand_reset()?;
+        Ok(model)
+    }
+
+    /// The scene parameters.
+    pub fn params(&self) -> &SceneParams {
+        &self.params
+    }
+
+    /// The state every episode starts from.
+    pub fn home(&self) -> &HomeState {
+        &self.home
+    }
+
+    /// Meta-World's `_reset_hand` from the configured start pose: `reset_iterations` times,
+    /// mocap at `hand_init`, gripper open, one env step.
+    fn run_hand_reset(&self) -> Result<HomeState, ProblemError> {
+        let mut scene = self.build_nominal();
+        let start = self.params.arm.reset_qpos;
+        scene.set_arm_qpos(&start);
+        let hand = scene.hand_position();
+        scene.set_mocap([hand.x, hand.y, hand.z]);
+        for _ in 0..self.params.mocap.reset_iterations {
+            scene.set_mocap(self.params.mocap.hand_init);
+            scene.step(-1.0).map_err(|fault| ProblemError::Asset {
+                file: SAWYER_SCENE.0.to_string(),
+                message: format!("the hand reset faulted ({fault:?}): check [arm] reset_qpos"),
+            })?;
+        }
+        let mb = scene.multibody();
+        Ok(HomeState {
+            coords: coords_of(mb),
+            velocities: mb.generalized_velocity().iter().copied().collect(),
+            mocap: self.params.mocap.hand_init,
+        })
+    }
+
+    /// A scene at the home state with the puck at `puck` (at rest, upright).
+    pub fn build(&self, puck: [f32; 3]) -> SawyerScene {
+        let mut scene = self.build_nominal();
+        scene.set_coords(&self.home.coords, &self.home.velocities);
+        scene.set_mocap(self.home.mocap);
+        scene.place_puck(puck);
+        scene
+    }
+
+    /// A scene with every joint at zero (the URDF's nominal pose) and the mocap on the hand.
+    pub fn build_nominal(&self) -> SawyerScene {
+        let p = &self.params;
+        let mut world = PhysicsWorld::new();
+        world.gravity = vec3(p.physics.gravity);
+        world.integration_parameters.dt = p.physics.timestep;
+        world.integration_parameters.num_solver_iterations = p.physics.solver_iterations;
+        let contact = SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
+        world.integration_parameters.contact_softness = contact;
+        world.integration_parameters.static_contact_softness = contact;
+        // Recycled contacts keep their points (and gap) until a pair moves 5 cm: a closing
+        // finger then pushes against a stale gap and the grasp has almost no normal force.
+        world.integration_parameters.contact_recycling = false;
+        // rapier solves friction only in the relax pass by default; a squeezed puck then slides
+        // out of the pads while they are lifted.
+        world.integration_parameters.friction_in_bias_pass = true;
+
+        let handles = self.robot.clone().insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let link = |name: &str| {
+            let i = self
+                .link_names
+                .iter()
+                .position(|l| l == name)
+                .expect("link checked at load");
+            handles.links[i].body
+        };
+        let (hand, claws, pads) = (
+            link("hand"),
+            [link("rightclaw"), link("leftclaw")],
+            link_pair(&link, "rightpad", "leftpad"),
+        );
+        for &pad in &pads {
+            for &c in world.bodies[pad].colliders().to_vec().iter() {
+                world.colliders[c].set_friction(p.friction.pad);
+            }
+        }
+        let root = world
+            .multibody_joints
+            .rigid_body_link(hand)
+            .expect("the hand is a multibody link")
+            .multibody;
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(root)
+            .expect("multibody exists");
+        mb.forward_kinematics(&world.bodies, true);
+        mb.set_self_contacts_enabled(false);
+        mb.damping_mut().fill(0.0);
+        let dof_of = |world: &PhysicsWorld, name: &str| {
+            let j = self
+                .joint_names
+                .iter()
+                .position(|n| n == name)
+                .expect("joint checked at load");
+            let child = handles.joints[j].link2;
+            let l = world
+                .multibody_joints
+                .rigid_body_link(child)
+                .expect("joint child is a multibody link");
+            let mb = world.multibody_joints.get_multibody(l.multibody).expect("multibody");
+            (l.id, mb.link(l.id).expect("link").assembly_id())
+        };
+        let arm: [(usize, usize); 7] = ARM_JOINTS.map(|n| dof_of(&world, n));
+        let fingers: [(usize, usize); 2] = FINGER_JOINTS.map(|n| dof_of(&world, n));
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(root)
+            .expect("multibody exists");
+        for &(_, dof) in &arm {
+            mb.damping_mut()[dof] = p.arm.damping;
+            mb.armature_mut()[dof] = p.arm.armature;
+        }
+        for &(_, dof) in &fingers {
+            mb.damping_mut()[dof] = p.gripper.damping;
+            mb.armature_mut()[dof] = p.gripper.armature;
+        }
+
+        let robot_groups = groups(ROBOT, PUCK | STATIC);
+        for h in &handles.links {
+            for c in &h.colliders {
+                let co = &mut world.colliders[c.handle];
+                co.set_collision_groups(robot_groups);
+                co.set_friction_combine_rule(CoefficientCombineRule::Max);
+            }
+        }
+        let static_groups = groups(STATIC, ROBOT | PUCK);
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+        let boxes = std::iter::once(&p.table).chain(&p.wall);
+        for b in boxes {
+            let [hx, hy, hz] = b.half_extents;
+            world.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(hx, hy, hz)
+                    .translation(vec3(b.center))
+                    .friction(p.friction.default)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(static_groups),
+                ground,
+                &mut world.bodies,
+            );
+        }
+        world.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(FLOOR_HALF_SIZE, FLOOR_HALF_SIZE, FLOOR_HALF_SIZE)
+                .translation(Vector::new(0.0, 0.0, p.floor.height - FLOOR_HALF_SIZE))
+                .friction(p.friction.default)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(static_groups),
+            ground,
+            &mut world.bodies,
+        );
+
+        let pk = &p.puck;
+        let puck = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(vec3(pk.position))
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    pk.mass,
+                    vec3(pk.diag_inertia),
+                )),
+        );
+        world.colliders.insert_with_parent(
+            puck_collider(pk)
+                .density(0.0)
+                .friction(p.friction.puck)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(groups(PUCK, ROBOT | STATIC)),
+            puck,
+            &mut world.bodies,
+        );
+
+        let [w, x, y, z] = p.mocap.quat;
+        let rotation = Rotation::from_xyzw(x, y, z, w).normalize();
+        let hand_pose = *world.bodies[hand].position();
+        let mocap = world.bodies.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(Pose::from_parts(hand_pose.translation, rotation)),
+        );
+        let weld = FixedJointBuilder::new()
+            .softness(SpringCoefficients::new(
+                p.mocap.weld_hz,
+                p.mocap.weld_damping_ratio,
+            ))
+            .build();
+        world.impulse_joints.insert(mocap, hand, weld, true);
+        for (_, rb) in world.bodies.iter_mut() {
+            rb.wake_up(true);
+        }
+        SawyerScene {
+            world,
+            multibody: root,
+            arm,
+            fingers,
+            hand,
+            claws,
+            pads,
+            mocap,
+            puck,
+            mocap_position: hand_pose.translation,
+            params: self.params.clone(),
+        }
+    }
+}
+
+/// Sides of the prism standing in for the puck's cylinder.
+const PUCK_SIDES: usize = 16;
+
+/// The puck as a prism with [`PUCK_SIDES`] sides around the z axis, its faces tangent to the
+/// cylinder. Flat faces give the pads face-to-face contact manifolds; parry's curved cylinder
+/// gives the pads a single contact line whose reported distance lags, and the grasp slips.
+fn puck_collider(pk: &PuckParams) -> ColliderBuilder {
+    let n = PUCK_SIDES as f32;
+    let corner = pk.radius / (std::f32::consts::PI / n).cos();
+    let points: Vec<Vector> = (0..PUCK_SIDES)
+        .flat_map(|i| {
+            let a = (i as f32 + 0.5) * std::f32::consts::TAU / n;
+            [-pk.half_height, pk.half_height]
+                .map(|z| Vector::new(corner * a.cos(), corner * a.sin(), z))
+        })
+        .collect();
+    ColliderBuilder::convex_hull(&points).expect("a prism is a valid convex hull")
+}
+
+fn link_pair(
+    link: &impl Fn(&str) -> RigidBodyHandle,
+    a: &str,
+    b: &str,
+) -> [RigidBodyHandle; 2] {
+    [link(a), link(b)]
+}
+
+fn coords_of(mb: &Multibody) -> Vec<f32> {
+    let mut out = vec![0.0; mb.ndofs()];
+    for l in mb.links() {
+        let j = l.joint();
+        let c = j.coords();
+        let mut k = 0;
+        for axis in 0..SPATIAL_DIM {
+            if !j.data.locked_axes.contains(JointAxesMask::from_bits_truncate(1 << axis)) {
+                out[l.assembly_id() + k] = c[axis];
+                k += 1;
+            }
+        }
+    }
+    out
+}
+
+fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, urdf_rs::Robot), String> {
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        squeeze_empty_fixed_links: false,
+        collider_blueprint: ColliderBuilder::default()
+            .density(0.0)
+            .friction(params.friction.default),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        ..Default::default()
+    };
+    UrdfRobot::from_str(xml, options, Path::new(".")).map_err(|e| e.to_string())
+}
+
+/// A built scene: one world with the arm, the mocap, the scenery and the puck.
+pub struct SawyerScene {
+    world: PhysicsWorld,
+    multibody: MultibodyIndex,
+    /// (link id, DoF) of each arm hinge.
+    arm: [(usize, usize); 7],
+    /// (link id, DoF) of the right and left finger.
+    fingers: [(usize, usize); 2],
+    hand: RigidBodyHandle,
+    claws: [RigidBodyHandle; 2],
+    pads: [RigidBodyHandle; 2],
+    mocap: RigidBodyHandle,
+    puck: RigidBodyHandle,
+    mocap_position: Vector,
+    params: SceneParams,
+}
+
+impl SawyerScene {
+    fn multibody(&self) -> &Multibody {
+        self.world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .expect("multibody exists")
+    }
+
+    fn bodies_and_multibody(&mut self) -> (&mut RigidBodySet, &mut Multibody) {
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("multibody exists");
+        (&mut self.world.bodies, mb)
+    }
+
+    /// Sets all generalised coordinates and velocities, from the nominal pose.
+    fn set_coords(&mut self, coords: &[f32], velocities: &[f32]) {
+        let (bodies, mb) = self.bodies_and_multibody();
+        let current = coords_of(mb);
+        let disp: Vec<f32> = coords.iter().zip(&current).map(|(a, b)| a - b).collect();
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut()
+            .iter_mut()
+            .zip(velocities)
+            .for_each(|(v, &x)| *v = x);
+        mb.forward_kinematics(bodies, false);
+        mb.update_rigid_bodies(bodies, true);
+    }
+
+    /// The seven arm angles (rad).
+    pub fn arm_qpos(&self) -> [f32; 7] {
+        let c = coords_of(self.multibody());
+        self.arm.map(|(_, dof)| c[dof])
+    }
+
+    /// Places the arm at `q` (rad), at rest, keeping the fingers where they are.
+    pub fn set_arm_qpos(&mut self, q: &[f32; 7]) {
+        let mut c = coords_of(self.multibody());
+        for (&(_, dof), &x) in self.arm.iter().zip(q) {
+            c[dof] = x;
+        }
+        let v = vec![0.0; c.len()];
+        self.set_coords(&c, &v);
+    }
+
+    /// The finger slide positions (m): right, left.
+    pub fn finger_qpos(&self) -> [f32; 2] {
+        let c = coords_of(self.multibody());
+        self.fingers.map(|(_, dof)| c[dof])
+    }
+
+    /// The world pose of a rigid body of the scene.
+    fn pose(&self, h: RigidBodyHandle) -> Pose {
+        *self.world.bodies[h].position()
+    }
+
+    /// The `hand` body's position (Meta-World's `hand` xpos, obs[0:3]).
+    pub fn hand_position(&self) -> Vector {
+        self.pose(self.hand).translation
+    }
+
+    /// The `hand` body's pose.
+    pub fn hand_pose(&self) -> Pose {
+        self.pose(self.hand)
+    }
+
+    /// `rightEndEffector` and `leftEndEffector`.
+    pub fn finger_sites(&self) -> [Vector; 2] {
+        let offset = vec3(self.params.gripper.site_offset);
+        self.claws.map(|c| self.pose(c) * offset)
+    }
+
+    /// The tool centre point: the mean of the two finger sites.
+    pub fn tcp_center(&self) -> Vector {
+        let [r, l] = self.finger_sites();
+        (r + l) * 0.5
+    }
+
+    /// The pad bodies' positions: right, left.
+    pub fn pad_positions(&self) -> [Vector; 2] {
+        self.pads.map(|p| self.pose(p).translation)
+    }
+
+    /// obs[3]: clip(‖right site − left site‖ / 0.1, 0, 1).
+    pub fn gripper_opening(&self) -> f32 {
+        let [r, l] = self.finger_sites();
+        (r.distance(l) / self.params.gripper.opening_scale).clamp(0.0, 1.0)
+    }
+
+    /// The puck's position and orientation.
+    pub fn puck_pose(&self) -> Pose {
+        self.pose(self.puck)
+    }
+
+    /// The puck's linear velocity.
+    pub fn puck_velocity(&self) -> Vector {
+        self.world.bodies[self.puck].linvel()
+    }
+
+    /// The mocap target's position.
+    pub fn mocap_position(&self) -> Vector {
+        self.mocap_position
+    }
+
+    /// Moves the mocap to `p`, clipped to the mocap bounds. MuJoCo mocap bodies teleport: the
+    /// kinematic body is placed with zero velocity, and the soft weld pulls the hand after it.
+    pub fn set_mocap(&mut self, p: [f32; 3]) {
+        let (lo, hi) = (self.params.mocap.low, self.params.mocap.high);
+        let clipped = Vector::new(
+            p[0].clamp(lo[0], hi[0]),
+            p[1].clamp(lo[1], hi[1]),
+            p[2].clamp(lo[2], hi[2]),
+        );
+        self.mocap_position = clipped;
+        let rb = &mut self.world.bodies[self.mocap];
+        let pose = Pose::from_parts(clipped, *rb.rotation());
+        rb.set_position(pose, true);
+    }
+
+    /// Meta-World's `set_xyz_action`: mocap += clip(a, −1, 1) · action_scale, then clipped.
+    pub fn move_mocap(&mut self, a: [f32; 3]) {
+        let s = self.params.mocap.action_scale;
+        let m = self.mocap_position;
+        self.set_mocap([
+            m.x + a[0].clamp(-1.0, 1.0) * s,
+            m.y + a[1].clamp(-1.0, 1.0) * s,
+            m.z + a[2].clamp(-1.0, 1.0) * s,
+        ]);
+    }
+
+    /// Puts the puck at `p`, upright and at rest (`_set_obj_xyz`).
+    pub fn place_puck(&mut self, p: [f32; 3]) {
+        let rb = &mut self.world.bodies[self.puck];
+        rb.set_position(Pose::from_translation(vec3(p)), true);
+        rb.set_linvel(Vector::ZERO, true);
+        rb.set_angvel(Vector::ZERO, true);
+    }
+
+    /// One environment step (frame_skip physics steps) with gripper command `grip`
+    /// (+1 closes): the finger actuators track [grip, −grip] clipped to [−1, 1].
+    pub fn step(&mut self, grip: f32) -> Result<(), Fault> {
+        let g = grip.clamp(-1.0, 1.0);
+        let kp = self.params.gripper.kp;
+        let q = self.finger_qpos();
+        // MuJoCo position actuators are explicit forces kp·(ctrl − q), evaluated once per
+        // physics step; rapier's position motors are constraints that lose their force once a
+        // contact blocks the finger, so the force is applied directly, as a pair on claw and
+        // hand. rapier keeps applied forces until they are reset.
+        let hand_rotation = *self.world.bodies[self.hand].rotation();
+        let axis = hand_rotation * Vector::Y;
+        let mut on_hand = Vector::ZERO;
+        for ((&claw, target), q) in self.claws.iter().zip([g, -g]).zip(q) {
+            let f = axis * (kp * (target - q));
+            let body = &mut self.world.bodies[claw];
+            body.reset_forces(false);
+            body.add_force(f, true);
+            on_hand -= f;
+        }
+        let hand = &mut self.world.bodies[self.hand];
+        hand.reset_forces(false);
+        hand.add_force(on_hand, true);
+        for _ in 0..self.params.physics.frame_skip {
+            self.world.step();
+        }
+        if !self.world.quarantine().is_empty() {
+            return Err(Fault::Quarantined);
+        }
+        let mb = self.multibody();
+        let finite = mb.generalized_velocity().iter().all(|x| x.is_finite())
+            && mb
+                .links()
+                .all(|l| l.joint().coords().iter().all(|x| x.is_finite()))
+            && self.puck_pose().translation.is_finite()
+            && self.world.bodies[self.puck].linvel().is_finite();
+        if finite { Ok(()) } else { Err(Fault::NonFiniteState) }
+    }
+}

@@ -1,0 +1,134 @@
+//! Meta-World's reward building blocks: dm_control's `tolerance` with the long-tail sigmoid,
+//! the Hamacher product, and the two gripper-caging rewards (the base class's, used by push,
+//! and pick-place's own).
+//!
+//! Source: Meta-World v2 `metaworld/envs/reward_utils.py`, `sawyer_xyz_env.py`
+//! (`_gripper_caging_reward`) and `sawyer_pick_place_v2.py` (`_gripper_caging_reward`), via
+//! reference/env_facts.md §3.8 and §6.
+
+use rapier3d::prelude::Vector;
+
+/// The long-tail sigmoid's scale for value_at_margin = 0.1: √(1/0.1 − 1) = 3.
+const LONG_TAIL_SCALE: f32 = 3.0;
+
+/// `tolerance(x, bounds = (lo, hi), margin, sigmoid = "long_tail", value_at_margin = 0.1)`:
+/// 1 inside the bounds, 1 / (1 + (3·d/margin)²) outside at distance d, 0 outside if margin is 0.
+pub fn tolerance(x: f32, lo: f32, hi: f32, margin: f32) -> f32 {
+    if (lo..=hi).contains(&x) {
+        return 1.0;
+    }
+    if margin <= 0.0 {
+        return 0.0;
+    }
+    let d = if x < lo { lo - x } else { x - hi } / margin;
+    1.0 / (1.0 + (LONG_TAIL_SCALE * d).powi(2))
+}
+
+/// The Hamacher t-norm a·b / (a + b − a·b), 0 when both are 0.
+pub fn hamacher_product(a: f32, b: f32) -> f32 {
+    let denominator = a + b - a * b;
+    if denominator > 0.0 {
+        a * b / denominator
+    } else {
+        0.0
+    }
+}
+
+/// What the caging rewards read from the scene.
+#[derive(Debug, Clone, Copy)]
+pub struct CagingInput {
+    /// Gripper command a[3].
+    pub grip: f32,
+    /// Object position now.
+    pub obj: Vector,
+    /// Object position at reset.
+    pub obj_init: Vector,
+    /// Tool centre point now.
+    pub tcp: Vector,
+    /// Tool centre point at reset.
+    pub tcp_init: Vector,
+    /// Left and right pad positions now.
+    pub pads: [Vector; 2],
+    /// Left and right pad positions at reset.
+    pub pads_init: [Vector; 2],
+}
+
+fn xz_distance(a: Vector, b: Vector) -> f32 {
+    ((a.x - b.x).powi(2) + (a.z - b.z).powi(2)).sqrt()
+}
+
+/// The xz caging term, the gripping gate and the combination shared by both rewards.
+fn combine(input: &CagingInput, caging_y: f32, xz_thresh: f32, high_density: bool) -> f32 {
+    let margin = xz_distance(input.obj_init, input.tcp_init) - xz_thresh;
+    let caging_xz = tolerance(xz_distance(input.tcp, input.obj), 0.0, xz_thresh, margin);
+    let caging = hamacher_product(caging_y, caging_xz);
+    let gripping = if caging > 0.97 {
+        input.grip.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let caged_and_gripped = hamacher_product(caging, gripping);
+    if high_density {
+        (caged_and_gripped + caging) / 2.0
+    } else {
+        caged_and_gripped
+    }
+}
+
+/// The base class's `_gripper_caging_reward` (push uses obj_radius 0.015, pad threshold 0.05,
+/// xz threshold 0.005, high density). Each pad's margin is measured from the pad's *current*
+/// y to the object's initial y, as Meta-World does.
+pub fn gripper_caging(
+    input: &CagingInput,
+    obj_radius: f32,
+    pad_success_thresh: f32,
+    xz_thresh: f32,
+    high_density: bool,
+) -> f32 {
+    let cage = |pad: Vector| {
+        let margin = ((pad.y - input.obj_init.y).abs() - pad_success_thresh).abs();
+        tolerance(
+            (pad.y - input.obj.y).abs(),
+            obj_radius,
+            pad_success_thresh,
+            margin,
+        )
+    };
+    let caging_y = hamacher_product(cage(input.pads[0]), cage(input.pads[1]));
+    combine(input, caging_y, xz_thresh, high_density)
+}
+
+/// Pick-place's own `_gripper_caging_reward`: signed pad offsets (positive when the object is
+/// between the pads), margins from the object's current y to each pad's initial y, pad
+/// margin 0.05, xz margin 0.005, object radius 0.015, always high density.
+pub fn pick_place_caging(input: &CagingInput) -> f32 {
+    const PAD: f32 = 0.05;
+    const XZ: f32 = 0.005;
+    const RADIUS: f32 = 0.015;
+    let [left, right] = input.pads;
+    let [left_init, right_init] = input.pads_init;
+    let margin = |pad_init: Vector| ((input.obj.y - pad_init.y).abs() - PAD).abs();
+    let left_cage = tolerance(left.y - input.obj.y, RADIUS, PAD, margin(left_init));
+    let right_cage = tolerance(input.obj.y - right.y, RADIUS, PAD, margin(right_init));
+    combine(input, hamacher_product(left_cage, right_cage), XZ, true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tolerance_is_one_inside_and_a_tenth_at_the_margin() {
+        assert_eq!(tolerance(0.03, 0.0, 0.05, 0.2), 1.0);
+        assert!((tolerance(0.25, 0.0, 0.05, 0.2) - 0.1).abs() < 1e-6);
+        assert!((tolerance(-0.2, 0.0, 0.05, 0.2) - 0.1).abs() < 1e-6);
+        assert_eq!(tolerance(0.3, 0.0, 0.05, 0.0), 0.0);
+    }
+
+    #[test]
+    fn hamacher_product_is_a_t_norm() {
+        assert_eq!(hamacher_product(0.0, 0.0), 0.0);
+        assert_eq!(hamacher_product(1.0, 0.4), 0.4);
+        assert!((hamacher_product(0.5, 0.5) - 1.0 / 3.0).abs() < 1e-6);
+    }
+}

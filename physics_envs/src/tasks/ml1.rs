@@ -1,0 +1,444 @@
+//! Meta-World ML1 Reach, Push and Pick-Place on the Sawyer scene: 50 frozen object/goal
+//! positions per problem, the goal hidden from the agent, the v2 rewards.
+//!
+//! | | |
+//! |---|---|
+//! | observation (39) | hand xyz, gripper opening, puck xyz, puck quaternion (x, y, z, w), 7 zeros; the same 18 of the previous step; goal zeros (ML1 is partially observable) |
+//! | action (4) | Δmocap = clip(a[:3], −1, 1)/100, gripper a[3] (+1 closes) |
+//! | reward | reach: 10·tolerance(‖tcp − goal‖, 0.05); push and pick-place: caging, in-place and grasp terms, 10 in the goal region |
+//! | success | reach, push: distance ≤ 0.05; pick-place: ‖puck − goal‖ ≤ 0.07; counted at any step |
+//! | reset | the home state of [`SawyerModel::home`], puck at the task's object position; no noise |
+//! | termination | never; 500-step time limit |
+//!
+//! Source: Meta-World v2 `sawyer_xyz_env.py` (`_get_obs`, `step`), `sawyer_reach_v2.py`,
+//! `sawyer_push_v2.py`, `sawyer_pick_place_v2.py` via reference/env_facts.md §3–7. The reset
+//! follows v3 (the previous frame equals the current one): v2 left the last episode's frame
+//! there (Meta-World PR #385), which would make an episode depend on its predecessor.
+
+use std::sync::Arc;
+
+use rapier3d::prelude::Vector;
+use serde::Deserialize;
+
+use crate::assets::{ML1_TASKS, parse_toml};
+use crate::env::validate_action;
+use crate::robots::sawyer::{SawyerModel, SawyerScene};
+use crate::tasks::metaworld_reward::{
+    CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
+};
+use crate::time_limit::TimeLimit;
+use crate::{
+    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, RewardVariant,
+    Split, Step, Task,
+};
+
+/// Observation length.
+pub const OBS_DIM: usize = 39;
+/// Action length.
+pub const ACT_DIM: usize = 4;
+/// One frame of the observation: hand, opening, puck position and quaternion, padding.
+const FRAME: usize = 18;
+
+/// Which ML1 problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ml1Kind {
+    /// reach-v2: bring the tool centre to the goal.
+    Reach,
+    /// push-v2: push the puck to the goal on the table.
+    Push,
+    /// pick-place-v2: grasp the puck and carry it to the goal in the air.
+    PickPlace,
+}
+
+impl Ml1Kind {
+    /// The registry id.
+    pub fn id(self) -> &'static str {
+        match self {
+            Ml1Kind::Reach => "ml1-reach",
+            Ml1Kind::Push => "ml1-push",
+            Ml1Kind::PickPlace => "ml1-pick-place",
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Ml1Kind::Reach => "ML1-Reach",
+            Ml1Kind::Push => "ML1-Push",
+            Ml1Kind::PickPlace => "ML1-Pick-Place",
+        }
+    }
+
+    /// Success radius (reach-v2 / push-v2 0.05, pick-place-v2 0.07).
+    pub fn success_radius(self) -> f32 {
+        match self {
+            Ml1Kind::Reach | Ml1Kind::Push => 0.05,
+            Ml1Kind::PickPlace => 0.07,
+        }
+    }
+}
+
+/// Radius inside which push and pick-place pay the full reward of 10 (`TARGET_RADIUS`).
+const TARGET_RADIUS: f32 = 0.05;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SplitSection {
+    test: Vec<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Ranges {
+    object_low: [f32; 3],
+    object_high: [f32; 3],
+    goal_low: [f32; 3],
+    goal_high: [f32; 3],
+    min_xy_distance: f32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EpisodeSection {
+    length: usize,
+    rtg_scale: f32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskEntry {
+    index: usize,
+    object: [f32; 3],
+    goal: [f32; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    split: SplitSection,
+    ranges: Ranges,
+    episode: EpisodeSection,
+    task: Vec<TaskEntry>,
+}
+
+/// Rounding slack of the 4-decimal task table when checking the ranges.
+const RANGE_SLACK: f32 = 1e-4;
+
+fn within(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> bool {
+    (0..3).all(|k| p[k] >= lo[k] - RANGE_SLACK && p[k] <= hi[k] + RANGE_SLACK)
+}
+
+/// One ML1 problem: the Sawyer scene, its 50 tasks and the reward of its kind.
+pub struct Ml1 {
+    kind: Ml1Kind,
+    spec: ProblemSpec,
+    model: Arc<SawyerModel>,
+    objects: Vec<[f32; 3]>,
+    goals: Vec<[f32; 3]>,
+}
+
+impl Ml1 {
+    /// Loads the scene and the task table, checking indices, ranges, the object-goal distance
+    /// rule and the test split.
+    pub fn load(kind: Ml1Kind) -> Result<Self, ProblemError> {
+        let file: TaskFile = parse_toml(ML1_TASKS)?;
+        let bad = |message: String| ProblemError::Asset {
+            file: ML1_TASKS.0.to_string(),
+            message,
+        };
+        let model = Arc::new(SawyerModel::load()?);
+        let r = &file.ranges;
+        let mut objects = Vec::new();
+        let mut goals = Vec::new();
+        for (i, t) in file.task.iter().enumerate() {
+            if t.index != i {
+                return Err(bad(format!("task[{i}].index = {}, expected {i}", t.index)));
+            }
+            if !within(t.object, r.object_low, r.object_high) {
+                return Err(bad(format!("task[{i}].object = {:?} outside the ranges", t.object)));
+            }
+            if !within(t.goal, r.goal_low, r.goal_high) {
+                return Err(bad(format!("task[{i}].goal = {:?} outside the ranges", t.goal)));
+            }
+            let xy = ((t.object[0] - t.goal[0]).powi(2) + (t.object[1] - t.goal[1]).powi(2)).sqrt();
+            if xy < r.min_xy_distance - RANGE_SLACK {
+                return Err(bad(format!(
+                    "task[{i}]: object-goal xy distance {xy:.4} < {}",
+                    r.min_xy_distance
+                )));
+            }
+            objects.push(t.object);
+            // push-v2 replaces the sampled goal z by the puck's rest height.
+            let goal = match kind {
+                Ml1Kind::Push => [t.goal[0], t.goal[1], model.params().puck.position[2]],
+                Ml1Kind::Reach | Ml1Kind::PickPlace => t.goal,
+            };
+            goals.push(goal);
+        }
+        if let Some(&i) = file.split.test.iter().find(|&&i| i >= goals.len()) {
+            return Err(bad(format!("split.test names task {i}, there are {}", goals.len())));
+        }
+        let tasks = goals
+            .iter()
+            .enumerate()
+            .map(|(i, g)| Task {
+                index: i,
+                param: g.to_vec(),
+                split: if file.split.test.contains(&i) {
+                    Split::Test
+                } else {
+                    Split::Train
+                },
+            })
+            .collect();
+        let spec = ProblemSpec {
+            id: kind.id().into(),
+            name: kind.name().into(),
+            obs_dim: OBS_DIM,
+            act_dim: ACT_DIM,
+            task_dim: 3,
+            episode_len: file.episode.length,
+            tasks,
+            reward_variants: vec![RewardVariant::Dense],
+            rtg_scale: file.episode.rtg_scale,
+            has_success: true,
+        };
+        Ok(Self {
+            kind,
+            spec,
+            model,
+            objects,
+            goals,
+        })
+    }
+
+    /// The problem's kind.
+    pub fn kind(&self) -> Ml1Kind {
+        self.kind
+    }
+
+    /// The Sawyer model shared by every environment of the problem.
+    pub fn model(&self) -> &SawyerModel {
+        &self.model
+    }
+
+    /// The un-wrapped environment (no time limit) of `task`.
+    pub fn task_env(&self, task: usize) -> Result<Ml1Env, ProblemError> {
+        self.spec.task(task)?;
+        Ok(Ml1Env {
+            kind: self.kind,
+            model: Arc::clone(&self.model),
+            obj_init: Vector::from_array(self.objects[task]),
+            target: Vector::from_array(self.goals[task]),
+            scene: None,
+            init: None,
+            frame: [0.0; FRAME],
+        })
+    }
+}
+
+impl Problem for Ml1 {
+    fn spec(&self) -> &ProblemSpec {
+        &self.spec
+    }
+
+    fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
+        self.spec
+            .check_reward(options.reward.unwrap_or(self.spec.default_reward()))?;
+        Ok(Box::new(TimeLimit::new(
+            self.task_env(task)?,
+            self.spec.episode_len,
+        )))
+    }
+}
+
+/// What the rewards remember from the reset (`init_tcp`, `init_left_pad`, `init_right_pad`).
+#[derive(Debug, Clone, Copy)]
+struct InitState {
+    tcp: Vector,
+    /// Left, right.
+    pads: [Vector; 2],
+}
+
+/// An ML1 environment for one task.
+pub struct Ml1Env {
+    kind: Ml1Kind,
+    model: Arc<SawyerModel>,
+    obj_init: Vector,
+    target: Vector,
+    scene: Option<SawyerScene>,
+    init: Option<InitState>,
+    frame: [f32; FRAME],
+}
+
+/// The reward and the success test of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// The v2 reward.
+    pub reward: f32,
+    /// The success test.
+    pub success: bool,
+}
+
+impl Ml1Env {
+    /// The running scene (after `reset`).
+    pub fn scene(&self) -> &SawyerScene {
+        self.scene.as_ref().expect("reset before reading the scene")
+    }
+
+    /// The hidden goal.
+    pub fn target(&self) -> Vector {
+        self.target
+    }
+
+    fn left_right_pads(scene: &SawyerScene) -> [Vector; 2] {
+        let [right, left] = scene.pad_positions();
+        [left, right]
+    }
+
+    fn current_frame(scene: &SawyerScene) -> [f32; FRAME] {
+        let mut f = [0.0; FRAME];
+        f[..3].copy_from_slice(&scene.hand_position().to_array());
+        f[3] = scene.gripper_opening();
+        let puck = scene.puck_pose();
+        f[4..7].copy_from_slice(&puck.translation.to_array());
+        let q = puck.rotation;
+        f[7..11].copy_from_slice(&[q.x, q.y, q.z, q.w]);
+        f
+    }
+
+    fn observe(&mut self) -> Vec<f32> {
+        let current = Self::current_frame(self.scene());
+        let mut obs = Vec::with_capacity(OBS_DIM);
+        obs.extend_from_slice(&current);
+        obs.extend_from_slice(&self.frame);
+        obs.extend_from_slice(&[0.0; 3]);
+        self.frame = current;
+        obs
+    }
+
+    /// The v2 reward and success of the state the scene is in after action `action`; public
+    /// so the cross-check can score Meta-World's transitions with it.
+    pub fn evaluate(&self, action: &[f32]) -> Outcome {
+        let scene = self.scene();
+        let init = self.init.expect("reset before evaluating");
+        let tcp = scene.tcp_center();
+        let obj = scene.puck_pose().translation;
+        let opened = scene.gripper_opening();
+        let caging = CagingInput {
+            grip: action[3],
+            obj,
+            obj_init: self.obj_init,
+            tcp,
+            tcp_init: init.tcp,
+            pads: Self::left_right_pads(scene),
+            pads_init: init.pads,
+        };
+        let obj_to_target = obj.distance(self.target);
+        let in_place = tolerance(
+            obj_to_target,
+            0.0,
+            TARGET_RADIUS,
+            self.obj_init.distance(self.target),
+        );
+        let tcp_to_obj = obj.distance(tcp);
+        match self.kind {
+            Ml1Kind::Reach => {
+                let hand_init = Vector::from_array(self.model.params().mocap.hand_init);
+                let d = tcp.distance(self.target);
+                Outcome {
+                    reward: 10.0 * tolerance(d, 0.0, 0.05, hand_init.distance(self.target)),
+                    success: d <= self.kind.success_radius(),
+                }
+            }
+            Ml1Kind::Push => {
+                let grasped = gripper_caging(&caging, 0.015, 0.05, 0.005, true);
+                let mut reward = 2.0 * grasped;
+                if tcp_to_obj < 0.02 && opened > 0.0 {
+                    reward += 1.0 + reward + 5.0 * in_place;
+                }
+                if obj_to_target < TARGET_RADIUS {
+                    reward = 10.0;
+                }
+                Outcome {
+                    reward,
+                    success: obj_to_target <= self.kind.success_radius(),
+                }
+            }
+            Ml1Kind::PickPlace => {
+                let grasped = pick_place_caging(&caging);
+                let mut reward = hamacher_product(grasped, in_place);
+                if tcp_to_obj < 0.02 && opened > 0.0 && obj.z - 0.01 > self.obj_init.z {
+                    reward += 1.0 + 5.0 * in_place;
+                }
+                if obj_to_target < TARGET_RADIUS {
+                    reward = 10.0;
+                }
+                Outcome {
+                    reward,
+                    success: obj_to_target <= self.kind.success_radius(),
+                }
+            }
+        }
+    }
+}
+
+impl Env for Ml1Env {
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    fn act_dim(&self) -> usize {
+        ACT_DIM
+    }
+
+    /// Meta-World tasks have no reset noise: every episode of a task starts from the same
+    /// state and `seed` changes nothing.
+    fn reset(&mut self, _seed: u64) -> Vec<f32> {
+        let scene = self.model.build(self.obj_init.to_array());
+        self.init = Some(InitState {
+            tcp: scene.tcp_center(),
+            pads: Self::left_right_pads(&scene),
+        });
+        self.frame = Self::current_frame(&scene);
+        self.scene = Some(scene);
+        self.observe()
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        validate_action(action, ACT_DIM)?;
+        let scene = self.scene.as_mut().ok_or(EnvError::NotRunning)?;
+        scene.move_mocap([action[0], action[1], action[2]]);
+        let fault = scene.step(action[3]).err();
+        let obs = self.observe();
+        let outcome = match fault {
+            Some(_) => Outcome {
+                reward: 0.0,
+                success: false,
+            },
+            None => self.evaluate(action),
+        };
+        Ok(Step {
+            obs,
+            reward: outcome.reward,
+            terminated: false,
+            truncated: false,
+            success: outcome.success,
+            fault,
+        })
+    }
+
+    fn privileged(&self) -> Privileged {
+        let scene = self.scene();
+        let mut qpos = scene.arm_qpos().to_vec();
+        qpos.extend(scene.finger_qpos());
+        let puck = scene.puck_pose();
+        qpos.extend(puck.translation.to_array());
+        let q = puck.rotation;
+        qpos.extend([q.w, q.x, q.y, q.z]);
+        Privileged {
+            qpos,
+            qvel: scene.puck_velocity().to_array().to_vec(),
+            goal: self.target.to_array().to_vec(),
+        }
+    }
+}

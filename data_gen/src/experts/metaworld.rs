@@ -37,7 +37,13 @@ impl MetaWorldExpert {
     }
 
     /// (target point, proportional gain, grip) for the current observation.
-    fn plan(&self, hand: [f32; 3], puck: [f32; 3], opening: f32, goal: [f32; 3]) -> ([f32; 3], f32, f32) {
+    fn plan(
+        &self,
+        hand: [f32; 3],
+        puck: [f32; 3],
+        opening: f32,
+        goal: [f32; 3],
+    ) -> ([f32; 3], f32, f32) {
         let aim = [puck[0] + PUCK_OFFSET_X, puck[1], puck[2]];
         let xy = ((hand[0] - aim[0]).powi(2) + (hand[1] - aim[1]).powi(2)).sqrt();
         let above = |dz: f32| [aim[0], aim[1], aim[2] + dz];
@@ -68,7 +74,10 @@ impl MetaWorldExpert {
                 } else {
                     goal
                 };
-                let d = (0..3).map(|k| (hand[k] - puck[k]).powi(2)).sum::<f32>().sqrt();
+                let d = (0..3)
+                    .map(|k| (hand[k] - puck[k]).powi(2))
+                    .sum::<f32>()
+                    .sqrt();
                 let grip = if d < 0.07 { 1.0 } else { 0.0 };
                 (target, 10.0, grip)
             }

@@ -13,7 +13,7 @@
 //! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`) via
 //! reference/env_facts.md §3; values in `assets/sawyer/scene.toml`.
 //!
-//! Deliberate deviations: one rapier step of 0.0125 s with 3 solver substeps stands in for
+//! Deliberate deviations: one rapier step of 0.0125 s with 4 solver substeps stands in for
 //! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix once per step, which
 //! is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
 //! README "Sawyer physics"); the contact softness is rapier's default (60 Hz, ζ 10) because the
@@ -229,12 +229,11 @@ impl SawyerModel {
 
     /// The embedded URDF with scene parameters `params` (for calibration and tests).
     pub fn with_params(params: SceneParams) -> Result<Self, ProblemError> {
-        let (robot, urdf) = load_urdf(SAWYER_URDF.1, &params).map_err(|message| {
-            ProblemError::Asset {
+        let (robot, urdf) =
+            load_urdf(SAWYER_URDF.1, &params).map_err(|message| ProblemError::Asset {
                 file: SAWYER_URDF.0.to_string(),
                 message,
-            }
-        })?;
+            })?;
         let link_names = robot
             .links
             .iter()
@@ -325,7 +324,8 @@ impl SawyerModel {
         world.gravity = vec3(p.physics.gravity);
         world.integration_parameters.dt = p.physics.timestep;
         world.integration_parameters.num_solver_iterations = p.physics.solver_iterations;
-        let contact = SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
+        let contact =
+            SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
         world.integration_parameters.contact_softness = contact;
         world.integration_parameters.static_contact_softness = contact;
         // Recycled contacts keep their points (and gap) until a pair moves 5 cm: a closing
@@ -382,7 +382,10 @@ impl SawyerModel {
                 .multibody_joints
                 .rigid_body_link(child)
                 .expect("joint child is a multibody link");
-            let mb = world.multibody_joints.get_multibody(l.multibody).expect("multibody");
+            let mb = world
+                .multibody_joints
+                .get_multibody(l.multibody)
+                .expect("multibody");
             (l.id, mb.link(l.id).expect("link").assembly_id())
         };
         let arm: [(usize, usize); 7] = ARM_JOINTS.map(|n| dof_of(&world, n));
@@ -506,25 +509,24 @@ fn puck_collider(pk: &PuckParams) -> ColliderBuilder {
     ColliderBuilder::convex_hull(&points).expect("a prism is a valid convex hull")
 }
 
-fn link_pair(
-    link: &impl Fn(&str) -> RigidBodyHandle,
-    a: &str,
-    b: &str,
-) -> [RigidBodyHandle; 2] {
+fn link_pair(link: &impl Fn(&str) -> RigidBodyHandle, a: &str, b: &str) -> [RigidBodyHandle; 2] {
     [link(a), link(b)]
 }
 
+/// The multibody's generalised coordinates in DoF order: each link's free axes, in axis order.
 fn coords_of(mb: &Multibody) -> Vec<f32> {
     let mut out = vec![0.0; mb.ndofs()];
     for l in mb.links() {
         let j = l.joint();
-        let c = j.coords();
-        let mut k = 0;
-        for axis in 0..SPATIAL_DIM {
-            if !j.data.locked_axes.contains(JointAxesMask::from_bits_truncate(1 << axis)) {
-                out[l.assembly_id() + k] = c[axis];
-                k += 1;
-            }
+        let free = (0..SPATIAL_DIM)
+            .filter(|&axis| {
+                !j.data
+                    .locked_axes
+                    .contains(JointAxesMask::from_bits_truncate(1 << axis))
+            })
+            .map(|axis| j.coords()[axis]);
+        for (k, c) in free.enumerate() {
+            out[l.assembly_id() + k] = c;
         }
     }
     out
@@ -736,6 +738,10 @@ impl SawyerScene {
                 .all(|l| l.joint().coords().iter().all(|x| x.is_finite()))
             && self.puck_pose().translation.is_finite()
             && self.world.bodies[self.puck].linvel().is_finite();
-        if finite { Ok(()) } else { Err(Fault::NonFiniteState) }
+        if finite {
+            Ok(())
+        } else {
+            Err(Fault::NonFiniteState)
+        }
     }
 }

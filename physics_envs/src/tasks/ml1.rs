@@ -154,10 +154,16 @@ impl Ml1 {
                 return Err(bad(format!("task[{i}].index = {}, expected {i}", t.index)));
             }
             if !within(t.object, r.object_low, r.object_high) {
-                return Err(bad(format!("task[{i}].object = {:?} outside the ranges", t.object)));
+                return Err(bad(format!(
+                    "task[{i}].object = {:?} outside the ranges",
+                    t.object
+                )));
             }
             if !within(t.goal, r.goal_low, r.goal_high) {
-                return Err(bad(format!("task[{i}].goal = {:?} outside the ranges", t.goal)));
+                return Err(bad(format!(
+                    "task[{i}].goal = {:?} outside the ranges",
+                    t.goal
+                )));
             }
             let xy = ((t.object[0] - t.goal[0]).powi(2) + (t.object[1] - t.goal[1]).powi(2)).sqrt();
             if xy < r.min_xy_distance - RANGE_SLACK {
@@ -175,7 +181,10 @@ impl Ml1 {
             goals.push(goal);
         }
         if let Some(&i) = file.split.test.iter().find(|&&i| i >= goals.len()) {
-            return Err(bad(format!("split.test names task {i}, there are {}", goals.len())));
+            return Err(bad(format!(
+                "split.test names task {i}, there are {}",
+                goals.len()
+            )));
         }
         let tasks = goals
             .iter()

@@ -1,0 +1,195 @@
+//! The Sawyer scene: the URDF arm's kinematics, the mocap hand, the grasp, and the ML1 tasks.
+
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use physics_envs::robots::sawyer::{ARM_JOINTS, SawyerModel};
+use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
+use physics_envs::{Env, EnvOptions, Split, problem};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const URDF: &str = include_str!("../../assets/sawyer/sawyer.urdf");
+
+fn origin(o: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [r, p, y] = *o.rpy;
+    Isometry3::from_parts(
+        Translation3::new(o.xyz[0], o.xyz[1], o.xyz[2]),
+        UnitQuaternion::from_euler_angles(r, p, y),
+    )
+}
+
+/// The world pose of `link` with the arm at `q`, by multiplying the URDF's joint transforms
+/// (origin, then the rotation about the joint axis) from the base; fingers at zero.
+fn urdf_fk(robot: &urdf_rs::Robot, q: &[f64; 7], link: &str) -> Isometry3<f64> {
+    let mut pose = Isometry3::identity();
+    let mut chain = Vec::new();
+    let mut current = link.to_string();
+    while let Some(j) = robot.joints.iter().find(|j| j.child.link == current) {
+        chain.push(j);
+        current = j.parent.link.clone();
+    }
+    for j in chain.into_iter().rev() {
+        pose *= origin(&j.origin);
+        if let Some(k) = ARM_JOINTS.iter().position(|n| *n == j.name) {
+            let axis =
+                Unit::new_normalize(Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]));
+            pose *= UnitQuaternion::from_axis_angle(&axis, q[k]);
+        }
+    }
+    pose
+}
+
+#[test]
+fn forward_kinematics_matches_the_urdf_transforms() {
+    let robot = urdf_rs::read_from_string(URDF).unwrap();
+    let model = SawyerModel::load().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut configs = vec![[0.0; 7], model.params().arm.reset_qpos.map(f64::from)];
+    for _ in 0..3 {
+        configs.push(std::array::from_fn(|_| rng.random_range(-1.5..1.5)));
+    }
+    for q in configs {
+        let mut scene = model.build_nominal();
+        scene.set_arm_qpos(&q.map(|x| x as f32));
+        let expected = urdf_fk(&robot, &q, "hand").translation.vector;
+        let got = scene.hand_position();
+        let err = (0..3)
+            .map(|k| (f64::from(got[k]) - expected[k]).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-5, "q = {q:?}: hand off by {err:.2e} m");
+        let sites = scene.finger_sites();
+        for (site, claw) in sites.iter().zip(["rightclaw", "leftclaw"]) {
+            let p = urdf_fk(&robot, &q, claw) * nalgebra::Point3::new(0.045, 0.0, 0.0);
+            let err = (0..3)
+                .map(|k| (f64::from(site[k]) - p[k]).abs())
+                .fold(0.0, f64::max);
+            assert!(err <= 1e-5, "q = {q:?}: {claw} site off by {err:.2e} m");
+        }
+    }
+}
+
+/// The reset puts the hand at Meta-World's hand_init with the fingers open, and the hand then
+/// follows the mocap to within 1 cm once it stops, anywhere in the tasks' workspace.
+#[test]
+fn hand_follows_the_mocap() {
+    let model = SawyerModel::load().unwrap();
+    let mut scene = model.build([0.0, 0.6, 0.02]);
+    assert!(
+        scene
+            .hand_position()
+            .distance(rapier3d::prelude::Vector::new(0.0, 0.6, 0.2))
+            < 0.01
+    );
+    assert!((scene.gripper_opening() - 1.0).abs() < 1e-3);
+    for target in [
+        [0.1, 0.85, 0.3],
+        [-0.1, 0.5, 0.1],
+        [0.2, 0.7, 0.25],
+        [0.0, 0.6, 0.05],
+    ] {
+        for _ in 0..40 {
+            let m = scene.mocap_position();
+            scene.move_mocap([
+                100.0 * (target[0] - m.x),
+                100.0 * (target[1] - m.y),
+                100.0 * (target[2] - m.z),
+            ]);
+            scene.step(-1.0).unwrap();
+        }
+        for _ in 0..40 {
+            scene.step(-1.0).unwrap();
+        }
+        let err = scene.hand_position().distance(scene.mocap_position());
+        assert!(
+            err < 0.01,
+            "target {target:?}: hand {err:.4} m from the mocap"
+        );
+    }
+}
+
+/// Closing on the puck and lifting the hand 12 cm lifts the puck at least 10 cm, slipping
+/// under 2 cm (1.2 cm measured, in the first steps of the lift): the grasp is pad friction
+/// against gravity, nothing else holds it.
+#[test]
+fn gripper_holds_the_puck_while_lifting() {
+    let model = SawyerModel::load().unwrap();
+    let mut scene = model.build([0.0, 0.6, 0.02]);
+    let go = |scene: &mut physics_envs::robots::sawyer::SawyerScene, t: [f32; 3], grip, n| {
+        for _ in 0..n {
+            let h = scene.hand_position();
+            scene.move_mocap([
+                10.0 * (t[0] - h.x),
+                10.0 * (t[1] - h.y),
+                10.0 * (t[2] - h.z),
+            ]);
+            scene.step(grip).unwrap();
+        }
+    };
+    go(&mut scene, [0.0, 0.6, 0.12], -1.0, 60);
+    go(&mut scene, [0.0, 0.6, 0.05], -1.0, 60);
+    go(&mut scene, [0.0, 0.6, 0.05], 1.0, 25);
+    let (puck0, hand0) = (scene.puck_pose().translation, scene.hand_position());
+    let opening = scene.gripper_opening();
+    assert!(
+        (0.4..0.6).contains(&opening),
+        "closed on the puck: opening {opening}"
+    );
+    go(&mut scene, [0.0, 0.6, 0.17], 1.0, 60);
+    let hand_rise = scene.hand_position().z - hand0.z;
+    let lift = scene.puck_pose().translation.z - puck0.z;
+    assert!(hand_rise >= 0.1, "the hand rose {hand_rise:.3} m");
+    assert!(
+        lift >= 0.1 && hand_rise - lift < 0.02,
+        "hand rose {hand_rise:.3} m, the puck {lift:.3} m"
+    );
+    go(&mut scene, [0.0, 0.6, 0.17], -1.0, 40);
+    assert!(
+        scene.puck_pose().translation.z < 0.03,
+        "released, the puck falls back"
+    );
+}
+
+#[test]
+fn ml1_tasks_splits_and_observations() {
+    for kind in [Ml1Kind::Reach, Ml1Kind::Push, Ml1Kind::PickPlace] {
+        let p = problem(kind.id()).unwrap();
+        let spec = p.spec();
+        assert_eq!((spec.obs_dim, spec.act_dim, spec.task_dim), (39, 4, 3));
+        assert_eq!(spec.tasks.len(), 50);
+        let test: Vec<usize> = spec.tasks_in(Split::Test).map(|t| t.index).collect();
+        assert_eq!(test, [11, 17, 25, 36, 41]);
+        assert_eq!(spec.tasks[0].param[..2], [0.0078, 0.8419]);
+        let z = spec.tasks[0].param[2];
+        match kind {
+            Ml1Kind::Push => assert_eq!(z, 0.02),
+            _ => assert_eq!(z, 0.2213),
+        }
+        let ml1 = Ml1::load(kind).unwrap();
+        let mut env = ml1.task_env(3).unwrap();
+        let obs = env.reset(0);
+        assert_eq!(
+            obs[..18],
+            obs[18..36],
+            "the previous frame equals the first at reset"
+        );
+        assert_eq!(
+            obs[7..11],
+            [0.0, 0.0, 0.0, 1.0],
+            "upright puck, scalar-last"
+        );
+        assert!((obs[4] - -0.0753).abs() > 0.1 || (obs[4] - 0.0753).abs() < 1e-3);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut wrapped = p.make_env(3, EnvOptions::default()).unwrap();
+        let mut prev = wrapped.reset(1);
+        for t in 0..500 {
+            let a: Vec<f32> = (0..4).map(|_| rng.random_range(-1.0..=1.0)).collect();
+            let step = wrapped.step(&a).unwrap();
+            assert!(step.fault.is_none());
+            assert_eq!(step.obs[36..39], [0.0; 3]);
+            assert_eq!(step.obs[18..36], prev[..18]);
+            assert!((0.0..=10.0).contains(&step.reward));
+            assert_eq!(step.truncated, t == 499);
+            prev = step.obs;
+        }
+        assert_eq!(env.privileged().goal, spec.tasks[3].param);
+    }
+}

@@ -32,6 +32,7 @@ fn every_subcommand_has_help() {
         &["--help"][..],
         &["info", "--help"],
         &["gen", "--help"],
+        &["data", "summary", "--help"],
         &["bench", "--help"],
         &["bench", "env", "--help"],
     ] {
@@ -88,6 +89,15 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
     assert_eq!(manifest["reward"], "dense");
     assert_eq!(manifest["tasks"].as_array().unwrap().len(), 26);
     assert!(Path::new(out).join("task_25_prompt.npz").exists());
+    let summary = mpdt(&["data", "summary", out]);
+    assert!(summary.status.success(), "{}", stderr(&summary));
+    let table = String::from_utf8_lossy(&summary.stdout);
+    assert!(table.starts_with("# maze2d datasets"), "{table}");
+    assert_eq!(table.lines().filter(|l| l.starts_with("| ")).count(), 27);
+    fails_with_one_line(
+        &["data", "summary", root.path().to_str().unwrap()],
+        "no dataset here",
+    );
 
     fails_with_one_line(
         &["gen", "--env", "hopper", "--out", out],

@@ -322,6 +322,7 @@ pub(crate) fn manifest(
         episodes_per_task: cfg.episodes,
         faulted_episodes,
         tasks,
+        wall_seconds: None,
     }
 }
 

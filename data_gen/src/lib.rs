@@ -16,6 +16,7 @@ pub mod policy;
 pub mod rollout;
 pub mod sac_gen;
 pub mod sac_stream;
+pub mod summary;
 pub mod training;
 
 pub use dataset::Dataset;
@@ -24,4 +25,5 @@ pub use error::DataError;
 pub use generate::{GenConfig, GenReport, Quality, generate};
 pub use manifest::{Manifest, TaskRecord};
 pub use sac_gen::{SacGenConfig, generate_sac};
+pub use summary::{DataSummary, summarize};
 pub use training::StateStatsSource;

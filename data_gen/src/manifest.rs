@@ -84,6 +84,12 @@ pub struct Manifest {
     pub faulted_episodes: usize,
     /// Per-task records, in task-index order.
     pub tasks: Vec<TaskRecord>,
+    /// Wall time of the generation, seconds, where the generator records it (SAC learner
+    /// streams: all runs of a resumed generation up to their last checkpoint, then this one).
+    /// Absent in older manifests and in deterministic generators' manifests, whose bytes a
+    /// seed fixes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_seconds: Option<f64>,
 }
 
 impl Manifest {

@@ -249,7 +249,7 @@ pub fn generate_sac(
         let gen_cfg = GenConfig::new(&cfg.problem, quality)
             .episodes(cfg.episodes)
             .seed(cfg.seed);
-        let manifest = manifest(
+        let mut manifest = manifest(
             &spec,
             &gen_cfg,
             reward,
@@ -257,6 +257,7 @@ pub fn generate_sac(
             faults,
             records,
         );
+        manifest.wall_seconds = Some(start.elapsed().as_secs_f64());
         let dir = staging.commit(&manifest)?;
         reports.push(GenReport {
             manifest,

@@ -2,18 +2,11 @@
 //! dataset format, the random data are the learner's uniform warm-up, and a re-run resumes
 //! from the per-task streams with identical files.
 
-use data_gen::{Dataset, Quality, SacGenConfig, generate_sac};
-use indicatif::ProgressBar;
-use model::sac::SacConfig;
+mod common;
 
-fn tiny() -> SacGenConfig {
-    let mut cfg = SacGenConfig::quick("cheetah-vel").steps_per_task(800);
-    cfg.sac = SacConfig::default()
-        .hidden(vec![16, 16])
-        .batch_size(16)
-        .learning_starts(600);
-    cfg
-}
+use common::tiny;
+use data_gen::{Dataset, Quality, generate_sac};
+use indicatif::ProgressBar;
 
 #[test]
 fn all_qualities_are_written_and_a_rerun_resumes() {

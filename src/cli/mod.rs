@@ -1,6 +1,7 @@
 //! Subcommands; each is a clap-derive struct that is also the command's configuration.
 
 mod bench;
+mod data;
 mod eval_cmd;
 mod gen_cmd;
 mod info;
@@ -26,6 +27,9 @@ enum Command {
     Info(info::InfoArgs),
     /// Generate a dataset: run an expert (or random actions) on every task of a problem.
     Gen(gen_cmd::GenArgs),
+    /// Inspect generated datasets: `mpdt data summary DIR`.
+    #[command(subcommand)]
+    Data(data::DataCommand),
     /// Train one method on a dataset's training tasks (resumable).
     Train(train::TrainArgs),
     /// Evaluate a trained run on unseen (test) or seen (train) tasks.
@@ -42,6 +46,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Gen(args) => gen_cmd::run(&args),
+        Command::Data(cmd) => data::run(&cmd),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),

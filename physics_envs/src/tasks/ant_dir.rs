@@ -28,6 +28,9 @@ use crate::{
 pub const OBS_DIM: usize = 27;
 /// Action length.
 pub const ACT_DIM: usize = 8;
+/// Index of the root's linear velocity (x, y, z; world frame, m/s: MuJoCo's free-joint
+/// `qvel[0..3]`) in the observation.
+pub const OBS_LINEAR_VELOCITY: usize = 13;
 
 const LAYOUT: Layout = Layout {
     id: "ant-dir",
@@ -199,5 +202,30 @@ impl Env for AntDirEnv {
             qvel: self.body.sim().qvel(),
             goal: vec![self.theta],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The observation's root linear velocity is in the world frame: an ant turned 90° about
+    /// z and thrown along world x shows (v, 0) there, and its torso moves along world x.
+    #[test]
+    fn observed_linear_velocity_is_world_frame() {
+        let ant = AntDir::load().unwrap();
+        let mut env = ant.task_env(0).unwrap();
+        let mut qpos = ant.model().qpos0();
+        let half = std::f32::consts::FRAC_PI_4;
+        qpos[3..7].copy_from_slice(&[half.cos(), 0.0, 0.0, half.sin()]);
+        let mut qvel = vec![0.0; 14];
+        qvel[0] = 2.0;
+        env.set_state(&qpos, &qvel);
+        let x0 = env.sim().root_position();
+        let step = env.step(&[0.0; ACT_DIM]).unwrap();
+        let v = &step.obs[OBS_LINEAR_VELOCITY..OBS_LINEAR_VELOCITY + 2];
+        let moved = env.sim().root_position() - x0;
+        assert!((v[0] - 2.0).abs() < 0.1 && v[1].abs() < 0.1, "{v:?}");
+        assert!(moved.x > 0.08 && moved.y.abs() < 0.01, "{moved:?}");
     }
 }

@@ -28,6 +28,8 @@ use crate::{
 pub const OBS_DIM: usize = 20;
 /// Action length.
 pub const ACT_DIM: usize = 6;
+/// Index of the root's forward velocity v_x (`qvel[0]`, m/s) in the observation.
+pub const OBS_VX: usize = 8;
 
 const LAYOUT: Layout = Layout {
     id: "cheetah-vel",
@@ -170,5 +172,30 @@ impl Env for CheetahVelEnv {
             qvel: self.body.sim().qvel(),
             goal: vec![self.goal],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `obs[OBS_VX]` is the forward velocity: it matches the torso's x displacement per step.
+    #[test]
+    fn observed_vx_is_the_forward_velocity() {
+        let cheetah = CheetahVel::load().unwrap();
+        let mut env = cheetah.task_env(0).unwrap();
+        let mut qvel = vec![0.0; 9];
+        qvel[0] = 1.5;
+        env.set_state(&cheetah.model().qpos0(), &qvel);
+        let x0 = env.sim().root_position().x;
+        let step = env.step(&[0.0; ACT_DIM]).unwrap();
+        let dx = env.sim().root_position().x - x0;
+        assert!((step.obs[17] - env.sim().root_position().x).abs() < 1e-6);
+        assert!(
+            (step.obs[OBS_VX] - dx / 0.05).abs() < 0.3,
+            "{} vs {}",
+            step.obs[OBS_VX],
+            dx / 0.05
+        );
     }
 }

@@ -117,6 +117,12 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
     );
     fails_with_one_line(
         &[
+            "gen", "--env", "maze2d", "--reward", "delayed", "--out", out,
+        ],
+        "has no 'delayed' reward",
+    );
+    fails_with_one_line(
+        &[
             "gen",
             "--env",
             "cheetah-vel",

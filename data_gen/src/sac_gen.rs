@@ -15,6 +15,12 @@
 //! prompt-set episodes followed by `episodes` main episodes, so the prompt set is disjoint
 //! from the main data. R_random of a task is the mean return of its random window, which must
 //! lie inside the learner's uniform-random warm-up (checked).
+//!
+//! Delayed reward ([`RewardVariant::Delayed`]): the learner is a standard SAC agent and learns
+//! from the dense per-step reward, as the original Decision Transformer paper's data came from
+//! standard RL agents; its streams hold those dense rewards, and the datasets written from them
+//! carry each episode's return at its last step ([`delay_rewards`], the same sum the delayed
+//! evaluation environment gives).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -22,6 +28,7 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use model::sac::SacConfig;
+use physics_envs::delayed_reward::delay_rewards;
 use physics_envs::seeding::derive_seed;
 use physics_envs::{EnvOptions, Problem, RewardVariant, problem};
 use rayon::prelude::*;
@@ -198,7 +205,7 @@ pub fn generate_sac(
         Ok(_) => {}
         Err(_) => write_atomic(&config_path, &json)?,
     }
-    let options = EnvOptions::default().reward(reward);
+    let options = EnvOptions::default().reward(reward.per_step());
     bar.set_length(cfg.steps_per_task * spec.tasks.len() as u64);
     let streams: Vec<(LearnerStream, bool)> = spec
         .tasks
@@ -231,7 +238,12 @@ pub fn generate_sac(
             let returns: Vec<f32> = stream.episodes.iter().map(Episode::ret).collect();
             let slice = |q| quality_slice(&returns, q, window);
             let random = &returns[slice(Quality::Random)?];
-            let chosen = &stream.episodes[slice(quality)?];
+            let mut chosen = stream.episodes[slice(quality)?].to_vec();
+            if reward == RewardVariant::Delayed {
+                chosen
+                    .iter_mut()
+                    .for_each(|e| delay_rewards(&mut e.rewards));
+            }
             let (prompts, main) = chosen.split_at(cfg.prompt_episodes);
             let full_returns: Vec<f32> = main.iter().map(Episode::ret).collect();
             records.push(write_task(

@@ -58,6 +58,22 @@ pub enum RewardVariant {
     Sparse,
     /// A shaped reward (maze2d-medium-dense-v1: exp(−distance)).
     Dense,
+    /// The dense reward delayed: zero at every step but the episode's last, which carries the
+    /// whole return (the original Decision Transformer paper's sparse variant;
+    /// [`crate::delayed_reward`]).
+    Delayed,
+}
+
+impl RewardVariant {
+    /// The per-step variant whose rewards this one moves in time: [`RewardVariant::Dense`]
+    /// for [`RewardVariant::Delayed`], the variant itself otherwise. A learner that generates
+    /// delayed data learns from these rewards.
+    pub fn per_step(self) -> Self {
+        match self {
+            RewardVariant::Delayed => RewardVariant::Dense,
+            other => other,
+        }
+    }
 }
 
 impl fmt::Display for RewardVariant {
@@ -65,6 +81,7 @@ impl fmt::Display for RewardVariant {
         f.write_str(match self {
             RewardVariant::Sparse => "sparse",
             RewardVariant::Dense => "dense",
+            RewardVariant::Delayed => "delayed",
         })
     }
 }

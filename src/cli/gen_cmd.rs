@@ -40,7 +40,9 @@ pub struct GenArgs {
     /// Seed fixing every episode.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Reward variant: sparse or dense (maze2d); default: the problem's own.
+    /// Reward variant: sparse or dense (maze2d), dense or delayed (cheetah-vel, ant-dir: the
+    /// episode's return at its last step, zero elsewhere; SAC still learns from the dense
+    /// reward); default: the problem's own.
     #[arg(long)]
     reward: Option<String>,
     /// Output dataset directory (replaced atomically if it holds a dataset).
@@ -53,7 +55,10 @@ pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
     match s {
         "sparse" => Ok(RewardVariant::Sparse),
         "dense" => Ok(RewardVariant::Dense),
-        other => anyhow::bail!("unknown reward variant '{other}' (known: sparse, dense)"),
+        "delayed" => Ok(RewardVariant::Delayed),
+        other => {
+            anyhow::bail!("unknown reward variant '{other}' (known: sparse, dense, delayed)")
+        }
     }
 }
 

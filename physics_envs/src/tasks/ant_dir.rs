@@ -117,7 +117,7 @@ impl Problem for AntDir {
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        self.base.time_limited(options, self.task_env(task)?)
+        self.base.wrapped(options, self.task_env(task)?)
     }
 }
 

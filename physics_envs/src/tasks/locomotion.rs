@@ -9,6 +9,7 @@ use rand_distr::StandardNormal;
 use rapier3d::math::Vector;
 use serde::Deserialize;
 
+use crate::delayed_reward::DelayedReward;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::time_limit::TimeLimit;
 use crate::{Env, EnvOptions, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
@@ -109,7 +110,7 @@ impl LocomotionProblem {
             task_dim: 1,
             episode_len: episode.length,
             tasks,
-            reward_variants: vec![RewardVariant::Dense],
+            reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: episode.rtg_scale,
             has_success: false,
         };
@@ -137,16 +138,20 @@ impl LocomotionProblem {
         Ok((body, param))
     }
 
-    /// Checks `options` and wraps `env` in the problem's time limit.
-    pub(crate) fn time_limited<E: Env + 'static>(
+    /// Checks `options` and wraps `env` in the problem's time limit, and that in the delayed
+    /// reward when `options` asks for it.
+    pub(crate) fn wrapped<E: Env + 'static>(
         &self,
         options: EnvOptions,
         env: E,
     ) -> Result<Box<dyn Env>, ProblemError> {
-        if let Some(variant) = options.reward {
-            self.spec.check_reward(variant)?;
-        }
-        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+        let variant = options.reward.unwrap_or(self.spec.default_reward());
+        self.spec.check_reward(variant)?;
+        let limited = TimeLimit::new(env, self.spec.episode_len);
+        Ok(match variant {
+            RewardVariant::Delayed => Box::new(DelayedReward::new(limited)),
+            _ => Box::new(limited),
+        })
     }
 }
 

@@ -241,6 +241,7 @@ impl Env for MazeGoalEnv {
         let reward = match self.reward {
             RewardVariant::Sparse => f32::from(u8::from(dist <= self.episode.sparse_radius)),
             RewardVariant::Dense => (-dist).exp(),
+            RewardVariant::Delayed => unreachable!("maze2d offers no delayed reward (goal_env)"),
         };
         Ok(Step {
             obs: self.obs(),

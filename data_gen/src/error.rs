@@ -45,6 +45,9 @@ pub enum DataError {
     /// An environment refused an action.
     #[error(transparent)]
     Env(#[from] physics_envs::EnvError),
+    /// A learner state could not be encoded or read back (it names the file).
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
     /// A generation request that cannot be served.
     #[error("{0}")]
     Invalid(String),

@@ -14,8 +14,10 @@ pub mod manifest;
 pub mod npz;
 pub mod policy;
 pub mod rollout;
+pub mod sac_checkpoint;
 pub mod sac_gen;
 pub mod sac_stream;
+pub mod sac_streams;
 pub mod summary;
 pub mod training;
 
@@ -25,5 +27,6 @@ pub use error::DataError;
 pub use generate::{GenConfig, GenReport, Quality, generate};
 pub use manifest::{Manifest, TaskRecord};
 pub use sac_gen::{SacGenConfig, generate_sac};
+pub use sac_streams::SacProgress;
 pub use summary::{DataSummary, summarize};
 pub use training::StateStatsSource;

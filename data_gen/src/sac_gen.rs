@@ -1,17 +1,9 @@
 //! `mpdt gen` for the locomotion problems: one SAC learner per task, its episode stream sliced
 //! into random / medium / expert datasets (rule: [`crate::sac_stream`]).
 //!
-//! Layout of the output root:
-//!
-//! ```text
-//! ROOT/streams/config.json     the SacGenConfig the streams were made with
-//! ROOT/streams/task_NN.npz     task NN's whole learner stream (D4RL arrays), once finished
-//! ROOT/streams/task_NN.json    its step and fault counts
-//! ROOT/{random,medium,expert}/ datasets in the usual format (manifest.json, task_NN.npz, ...)
-//! ```
-//!
-//! Resuming: a re-run with the same settings loads the finished tasks' streams and trains only
-//! the rest; different settings are refused. Each quality's window holds `prompt_episodes`
+//! The output root holds `ROOT/streams/` (the learners' streams and checkpoints, resumable:
+//! [`crate::sac_streams`]) and `ROOT/{random,medium,expert}/`, datasets in the usual format
+//! (manifest.json, task_NN.npz, ...). Each quality's window holds `prompt_episodes`
 //! prompt-set episodes followed by `episodes` main episodes, so the prompt set is disjoint
 //! from the main data. R_random of a task is the mean return of its random window, which must
 //! lie inside the learner's uniform-random warm-up (checked).
@@ -22,22 +14,20 @@
 //! carry each episode's return at its last step ([`delay_rewards`], the same sum the delayed
 //! evaluation environment gives).
 
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use indicatif::ProgressBar;
 use model::sac::SacConfig;
+use physics_envs::RewardVariant;
 use physics_envs::delayed_reward::delay_rewards;
-use physics_envs::seeding::derive_seed;
-use physics_envs::{EnvOptions, Problem, RewardVariant, problem};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::{Staging, write_atomic};
+use crate::dataset::Staging;
 use crate::generate::{TaskEpisodes, manifest, write_task};
-use crate::sac_stream::{LearnerStream, learn_task, quality_slice};
-use crate::{DataError, Episode, GenConfig, GenReport, Quality, TaskArrays, npz};
+use crate::sac_stream::{LearnerStream, quality_slice};
+use crate::sac_streams::{Advance, SacProgress, Streams};
+use crate::{DataError, Episode, GenConfig, GenReport, Quality};
 
 /// Settings of a SAC data generation run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +46,15 @@ pub struct SacGenConfig {
     pub seed: u64,
     /// Reward variant; `None` takes the problem's default.
     pub reward: Option<RewardVariant>,
+    /// Each task's learner is checkpointed at the end of the first episode after every this
+    /// many environment steps (10 000). Not part of the recorded settings (`config.json`): it
+    /// does not change the data.
+    #[serde(skip, default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+}
+
+fn default_checkpoint_every() -> u64 {
+    10_000
 }
 
 impl SacGenConfig {
@@ -70,6 +69,7 @@ impl SacGenConfig {
             prompt_episodes: 5,
             seed: 0,
             reward: None,
+            checkpoint_every: default_checkpoint_every(),
         }
     }
 
@@ -109,132 +109,54 @@ impl SacGenConfig {
         self.reward = Some(reward);
         self
     }
-}
 
-/// Step and fault counts of a finished stream (`task_NN.json`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-struct StreamMeta {
-    env_steps: u64,
-    faulted: usize,
-}
-
-/// Task `task`'s stream: loaded from `dir` if finished earlier, else trained and saved; the
-/// flag says whether it was trained in this run.
-fn stream_for(
-    problem: &dyn Problem,
-    cfg: &SacGenConfig,
-    options: EnvOptions,
-    dir: &Path,
-    task: usize,
-    bar: &ProgressBar,
-) -> Result<(LearnerStream, bool), DataError> {
-    let spec = problem.spec();
-    let data_path = dir.join(format!("task_{task:02}.npz"));
-    let meta_path = dir.join(format!("task_{task:02}.json"));
-    if data_path.exists() && meta_path.exists() {
-        let text = fs::read_to_string(&meta_path).map_err(DataError::io(&meta_path))?;
-        let meta: StreamMeta = serde_json::from_str(&text)
-            .map_err(|e| DataError::malformed(&meta_path, e.to_string()))?;
-        let bytes = fs::read(&data_path).map_err(DataError::io(&data_path))?;
-        let arrays = npz::decode(&bytes, &data_path)?;
-        let data = TaskArrays::from_arrays(arrays, spec.obs_dim, spec.act_dim, &data_path)?;
-        bar.inc(cfg.steps_per_task);
-        let stream = LearnerStream {
-            episodes: data.episodes(),
-            env_steps: meta.env_steps,
-            faulted: meta.faulted,
-        };
-        return Ok((stream, false));
+    /// Sets the checkpoint interval in environment steps per task.
+    #[must_use]
+    pub fn checkpoint_every(mut self, steps: u64) -> Self {
+        self.checkpoint_every = steps;
+        self
     }
-    let sac = cfg.sac.clone().seed(derive_seed(cfg.seed, &[task as u64]));
-    let stream = learn_task(
-        problem,
-        task,
-        options,
-        sac,
-        cfg.steps_per_task,
-        cfg.seed,
-        bar,
-    )?;
-    let arrays = TaskArrays::from_episodes(&stream.episodes, spec.obs_dim, spec.act_dim);
-    write_atomic(&data_path, &npz::encode(&arrays.to_arrays(), &data_path)?)?;
-    let meta = StreamMeta {
-        env_steps: stream.env_steps,
-        faulted: stream.faulted,
-    };
-    let json = serde_json::to_vec_pretty(&meta).expect("stream meta serialises");
-    write_atomic(&meta_path, &json)?;
-    Ok((stream, true))
 }
 
-/// Trains (or resumes) every task's learner, then writes `ROOT/{quality}` for each of
-/// `qualities`. `bar` counts environment steps over all tasks.
+/// Trains (or resumes, [`crate::sac_streams`]) every task's learner, tasks in parallel, then
+/// writes `ROOT/{quality}` for each of `qualities`.
 pub fn generate_sac(
     cfg: &SacGenConfig,
     qualities: &[Quality],
     root: &Path,
-    bar: &ProgressBar,
+    progress: &SacProgress,
 ) -> Result<Vec<GenReport>, DataError> {
     let start = Instant::now();
-    let problem = problem(&cfg.problem)?;
-    let spec = problem.spec().clone();
-    let reward = cfg.reward.unwrap_or(spec.default_reward());
-    spec.check_reward(reward)?;
+    let store = Streams::open(cfg, root)?;
+    let spec = store.spec().clone();
+    let reward = store.reward();
     let window = cfg.episodes + cfg.prompt_episodes;
-    if cfg.episodes == 0 || (window * spec.episode_len) as u64 > cfg.sac.learning_starts {
-        return Err(DataError::Invalid(format!(
-            "{} + {} episodes of {} steps must be at least 1 and fit in the {}-step random warm-up",
-            cfg.prompt_episodes, cfg.episodes, spec.episode_len, cfg.sac.learning_starts
-        )));
-    }
-    let resolved = SacGenConfig {
-        reward: Some(reward),
-        ..cfg.clone()
-    };
-    let streams_dir = root.join("streams");
-    fs::create_dir_all(&streams_dir).map_err(DataError::io(&streams_dir))?;
-    let config_path = streams_dir.join("config.json");
-    let json = serde_json::to_vec_pretty(&resolved).expect("config serialises");
-    match fs::read(&config_path) {
-        Ok(old) if old != json => {
-            return Err(DataError::Invalid(format!(
-                "{} holds streams made with other settings; use another --out",
-                root.display()
-            )));
-        }
-        Ok(_) => {}
-        Err(_) => write_atomic(&config_path, &json)?,
-    }
-    let options = EnvOptions::default().reward(reward.per_step());
-    bar.set_length(cfg.steps_per_task * spec.tasks.len() as u64);
-    let streams: Vec<(LearnerStream, bool)> = spec
+    let budget = cfg.steps_per_task;
+    progress.tasks.set_length(spec.tasks.len() as u64);
+    progress.steps.set_length(budget * spec.tasks.len() as u64);
+    let advanced: Vec<Advance> = spec
         .tasks
         .par_iter()
         .map(|t| {
-            stream_for(
-                problem.as_ref(),
-                &resolved,
-                options,
-                &streams_dir,
-                t.index,
-                bar,
-            )
+            let advance = store.advance(t.index, budget, progress)?;
+            progress.tasks.inc(1);
+            Ok(advance)
         })
-        .collect::<Result<_, _>>()?;
-    // steps simulated by this run (resumed tasks cost none); faults over the whole streams
-    let env_steps: u64 = streams
-        .iter()
-        .filter(|(_, fresh)| *fresh)
-        .map(|(s, _)| s.env_steps)
-        .sum();
-    let faults: usize = streams.iter().map(|(s, _)| s.faulted).sum();
+        .collect::<Result<_, DataError>>()?;
+    // steps simulated by this run (resumed steps cost none); faults over the whole streams
+    let env_steps: u64 = advanced.iter().map(|a| a.env_steps).sum();
+    let streams: Vec<LearnerStream> = advanced
+        .into_iter()
+        .map(|a| a.finished.expect("advanced to the budget"))
+        .collect();
+    let faults: usize = streams.iter().map(|s| s.faulted).sum();
 
     let mut reports = Vec::new();
     for &quality in qualities {
         let out: PathBuf = root.join(quality.to_string());
         let staging = Staging::new(&out)?;
         let mut records = Vec::with_capacity(spec.tasks.len());
-        for (task, (stream, _)) in spec.tasks.iter().zip(&streams) {
+        for (task, stream) in spec.tasks.iter().zip(&streams) {
             let returns: Vec<f32> = stream.episodes.iter().map(Episode::ret).collect();
             let slice = |q| quality_slice(&returns, q, window);
             let random = &returns[slice(Quality::Random)?];
@@ -269,7 +191,7 @@ pub fn generate_sac(
             faults,
             records,
         );
-        manifest.wall_seconds = Some(start.elapsed().as_secs_f64());
+        manifest.wall_seconds = Some(store.record_wall_time()?);
         let dir = staging.commit(&manifest)?;
         reports.push(GenReport {
             manifest,

@@ -18,7 +18,7 @@ use std::ops::Range;
 use indicatif::ProgressBar;
 use model::sac::{Sac, SacConfig};
 use physics_envs::seeding::derive_seed;
-use physics_envs::{EnvOptions, Problem};
+use physics_envs::{Env, EnvOptions, Problem};
 
 use crate::{DataError, Episode, Quality};
 
@@ -31,6 +31,89 @@ pub struct LearnerStream {
     pub env_steps: u64,
     /// Episodes dropped because the simulator faulted (their transitions never reach replay).
     pub faulted: usize,
+}
+
+/// One task's learner between two episodes: the agent, what it has played and where its loop
+/// is. [`TaskLearner::run`] plays whole episodes and an episode's reset depends on its index
+/// alone, so a copy taken between two runs (a checkpoint, [`crate::sac_checkpoint`]) continues
+/// exactly as the original would.
+#[derive(Debug, Clone)]
+pub struct TaskLearner {
+    /// The task index.
+    pub task: usize,
+    /// The seed of the episodes' resets: episode `e` resets with `derive_seed(seed, [task, e])`.
+    pub seed: u64,
+    /// The agent.
+    pub learner: Sac,
+    /// What it has played so far.
+    pub stream: LearnerStream,
+    /// Episodes started so far, faulted ones included: the next episode's `e`.
+    pub episodes_started: u64,
+}
+
+impl TaskLearner {
+    /// A fresh learner for task `task` of an environment with these dimensions.
+    pub fn new(task: usize, sac: SacConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Self {
+        Self {
+            task,
+            seed,
+            learner: Sac::new(sac, obs_dim, act_dim),
+            stream: LearnerStream {
+                episodes: Vec::new(),
+                env_steps: 0,
+                faulted: 0,
+            },
+            episodes_started: 0,
+        }
+    }
+
+    /// Plays episodes in `env` (task `self.task`'s) until at least `steps` environment steps in
+    /// all, finishing the episode running at the budget. After each episode `after(self, n)`
+    /// is called with its step count `n`; an error from it stops the run.
+    pub fn run(
+        &mut self,
+        env: &mut dyn Env,
+        steps: u64,
+        mut after: impl FnMut(&Self, u64) -> Result<(), DataError>,
+    ) -> Result<(), DataError> {
+        while self.stream.env_steps < steps {
+            let start = self.stream.env_steps;
+            self.play_episode(env)?;
+            after(self, self.stream.env_steps - start)?;
+        }
+        Ok(())
+    }
+
+    /// One episode: every transition reaches the learner, a complete one the stream.
+    fn play_episode(&mut self, env: &mut dyn Env) -> Result<(), DataError> {
+        let path = [self.task as u64, self.episodes_started];
+        let mut obs = env.reset(derive_seed(self.seed, &path));
+        self.episodes_started += 1;
+        let stream = &mut self.stream;
+        let mut episode = Episode::default();
+        loop {
+            let action = self.learner.act(&obs);
+            let step = env.step(&action)?;
+            stream.env_steps += 1;
+            if step.fault.is_some() {
+                stream.faulted += 1;
+                return Ok(());
+            }
+            // truncation keeps the real next observation and bootstraps (`done` = terminated)
+            self.learner
+                .observe(&obs, &action, step.reward, &step.obs, step.terminated);
+            episode.observations.extend_from_slice(&obs);
+            episode.actions.extend_from_slice(&action);
+            episode.rewards.push(step.reward);
+            episode.success |= step.success;
+            episode.terminated = step.terminated;
+            if step.done() {
+                stream.episodes.push(episode);
+                return Ok(());
+            }
+            obs = step.obs;
+        }
+    }
 }
 
 /// Trains SAC on task `task` for at least `steps` environment steps (the episode running at
@@ -46,42 +129,12 @@ pub fn learn_task(
     bar: &ProgressBar,
 ) -> Result<LearnerStream, DataError> {
     let mut env = problem.make_env(task, options)?;
-    let mut learner = Sac::new(sac, env.obs_dim(), env.act_dim());
-    let mut stream = LearnerStream {
-        episodes: Vec::new(),
-        env_steps: 0,
-        faulted: 0,
-    };
-    let mut index = 0u64;
-    while stream.env_steps < steps {
-        let mut obs = env.reset(derive_seed(seed, &[task as u64, index]));
-        index += 1;
-        let start = stream.env_steps;
-        let mut episode = Episode::default();
-        loop {
-            let action = learner.act(&obs);
-            let step = env.step(&action)?;
-            stream.env_steps += 1;
-            if step.fault.is_some() {
-                stream.faulted += 1;
-                break;
-            }
-            // truncation keeps the real next observation and bootstraps (`done` = terminated)
-            learner.observe(&obs, &action, step.reward, &step.obs, step.terminated);
-            episode.observations.extend_from_slice(&obs);
-            episode.actions.extend_from_slice(&action);
-            episode.rewards.push(step.reward);
-            episode.success |= step.success;
-            episode.terminated = step.terminated;
-            if step.done() {
-                stream.episodes.push(episode);
-                break;
-            }
-            obs = step.obs;
-        }
-        bar.inc(stream.env_steps - start);
-    }
-    Ok(stream)
+    let mut learner = TaskLearner::new(task, sac, env.obs_dim(), env.act_dim(), seed);
+    learner.run(env.as_mut(), steps, |_, n| {
+        bar.inc(n);
+        Ok(())
+    })?;
+    Ok(learner.stream)
 }
 
 /// The `n` consecutive episodes of `quality` in a stream of `returns` (see the module doc).

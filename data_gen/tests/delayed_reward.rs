@@ -5,7 +5,7 @@
 mod common;
 
 use common::tiny;
-use data_gen::{Dataset, GenConfig, Quality, TaskArrays, generate, generate_sac};
+use data_gen::{Dataset, GenConfig, Quality, SacProgress, TaskArrays, generate, generate_sac};
 use indicatif::ProgressBar;
 use physics_envs::RewardVariant;
 
@@ -36,7 +36,7 @@ fn assert_all_delayed(data: &Dataset) {
 fn sac_datasets_delay_the_dense_learners_rewards() {
     let (dense_root, delayed_root) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let qualities = [Quality::Random, Quality::Expert];
-    let bar = ProgressBar::hidden();
+    let bar = SacProgress::hidden();
     let dense = generate_sac(&tiny(), &qualities, dense_root.path(), &bar).unwrap();
     let cfg = tiny().reward(RewardVariant::Delayed);
     let delayed = generate_sac(&cfg, &qualities, delayed_root.path(), &bar).unwrap();

@@ -5,14 +5,13 @@
 mod common;
 
 use common::tiny;
-use data_gen::{Dataset, Quality, generate_sac};
-use indicatif::ProgressBar;
+use data_gen::{Dataset, Quality, SacProgress, generate_sac};
 
 #[test]
 fn all_qualities_are_written_and_a_rerun_resumes() {
     let root = tempfile::tempdir().unwrap();
     let qualities = [Quality::Random, Quality::Medium, Quality::Expert];
-    let bar = ProgressBar::hidden();
+    let bar = SacProgress::hidden();
     let first = generate_sac(&tiny(), &qualities, root.path(), &bar).unwrap();
     assert_eq!(first.len(), 3);
     assert!(first[0].env_steps >= 40 * 800);

@@ -10,8 +10,7 @@ use std::path::Path;
 use common::tiny;
 use data_gen::npz::{self, ArrayData};
 use data_gen::summary::{BehaviourKind, CHEETAH_MAX_TRACKING_ERROR};
-use data_gen::{Quality, generate_sac, summarize};
-use indicatif::ProgressBar;
+use data_gen::{Quality, SacProgress, generate_sac, summarize};
 use physics_envs::problem;
 
 /// Episodes of one `.npz` as (observation rows, rewards), split where `terminals | timeouts`.
@@ -52,7 +51,7 @@ fn mean(v: &[f64]) -> f64 {
 fn summary_matches_the_arrays_and_names_bad_files() {
     let root = tempfile::tempdir().unwrap();
     let qualities = [Quality::Random, Quality::Medium, Quality::Expert];
-    generate_sac(&tiny(), &qualities, root.path(), &ProgressBar::hidden()).unwrap();
+    generate_sac(&tiny(), &qualities, root.path(), &SacProgress::hidden()).unwrap();
     let summary = summarize(root.path()).unwrap();
     let spec = problem("cheetah-vel").unwrap().spec().clone();
     assert_eq!(summary.problem, "cheetah-vel");

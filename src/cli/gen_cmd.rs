@@ -7,7 +7,7 @@ use clap::Args;
 use data_gen::{GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac};
 use physics_envs::RewardVariant;
 
-use super::progress::bar;
+use super::progress::{bar, sac_bars};
 
 /// Options of `mpdt gen`.
 #[derive(Debug, Args)]
@@ -28,6 +28,10 @@ pub struct GenArgs {
     /// Override the SAC training steps per task.
     #[arg(long)]
     steps_per_task: Option<u64>,
+    /// Checkpoint each task's SAC learner every this many environment steps (at the end of
+    /// an episode); a killed run resumes from the last checkpoints.
+    #[arg(long, default_value_t = 10_000)]
+    checkpoint_every: u64,
     /// Episodes per task (paper: 100 for maze2d).
     #[arg(long, default_value_t = 100)]
     episodes: usize,
@@ -101,17 +105,19 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
         "quick" => SacGenConfig::quick(&args.env),
         other => anyhow::bail!("unknown preset '{other}' (known: default, quick)"),
     }
-    .seed(args.seed);
+    .seed(args.seed)
+    .checkpoint_every(args.checkpoint_every);
     if let Some(steps) = args.steps_per_task {
         cfg = cfg.steps_per_task(steps);
     }
     if let Some(r) = reward {
         cfg = cfg.reward(r);
     }
-    let progress = bar(0, "env steps (all tasks)");
+    let progress = sac_bars();
     let reports = generate_sac(&cfg, &qualities, &args.out, &progress)
         .with_context(|| format!("mpdt gen --env {}", args.env))?;
-    progress.finish_and_clear();
+    progress.steps.finish_and_clear();
+    progress.tasks.finish_and_clear();
     for report in &reports {
         print_report(report);
     }

@@ -42,23 +42,23 @@ pub struct SacMetrics {
 /// A soft actor-critic agent for `obs_dim` observations and `act_dim` actions in `[−1, 1]`.
 #[derive(Clone, Debug)]
 pub struct Sac {
-    cfg: SacConfig,
-    actor: Actor,
+    pub(super) cfg: SacConfig,
+    pub(super) actor: Actor,
     critic: TwinCritic,
-    actor_params: Vec<f32>,
-    critic_params: Vec<f32>,
-    critic_target: Vec<f32>,
-    log_alpha: f32,
+    pub(super) actor_params: Vec<f32>,
+    pub(super) critic_params: Vec<f32>,
+    pub(super) critic_target: Vec<f32>,
+    pub(super) log_alpha: f32,
     target_entropy: f32,
-    actor_opt: AdamW,
-    critic_opt: AdamW,
-    alpha_opt: AdamW,
+    pub(super) actor_opt: AdamW,
+    pub(super) critic_opt: AdamW,
+    pub(super) alpha_opt: AdamW,
     actor_grads: Vec<f32>,
     critic_grads: Vec<f32>,
-    buffer: ReplayBuffer,
-    rng: ChaCha8Rng,
+    pub(super) buffer: ReplayBuffer,
+    pub(super) rng: ChaCha8Rng,
     /// Transitions observed so far (CleanRL `global_step` of the next one).
-    step: u64,
+    pub(super) step: u64,
     ws: LossWorkspace<f32>,
     act_cache: ActorCache<f32>,
     batch: ReplayBatch,
@@ -111,6 +111,16 @@ impl Sac {
     /// The configuration.
     pub fn config(&self) -> &SacConfig {
         &self.cfg
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.actor.net().inp()
+    }
+
+    /// Action length.
+    pub fn act_dim(&self) -> usize {
+        self.actor.act_dim()
     }
 
     /// Transitions observed so far.

@@ -8,6 +8,7 @@ mod learner;
 mod losses;
 mod mlp;
 mod replay;
+mod state;
 #[cfg(test)]
 mod tests;
 
@@ -18,3 +19,4 @@ pub use learner::{Sac, SacMetrics};
 pub use losses::{LossWorkspace, actor_loss, alpha_loss, critic_loss};
 pub use mlp::{Mlp, MlpCache};
 pub use replay::{ReplayBatch, ReplayBuffer};
+pub use state::StateFile;

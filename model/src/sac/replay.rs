@@ -9,17 +9,17 @@ use rand::Rng;
 /// Transitions in flat row-major arrays, oldest overwritten first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReplayBuffer {
-    obs_dim: usize,
-    act_dim: usize,
-    capacity: usize,
+    pub(super) obs_dim: usize,
+    pub(super) act_dim: usize,
+    pub(super) capacity: usize,
     /// Next slot to write.
-    head: usize,
-    len: usize,
-    obs: Vec<f32>,
-    next_obs: Vec<f32>,
-    act: Vec<f32>,
-    reward: Vec<f32>,
-    done: Vec<f32>,
+    pub(super) head: usize,
+    pub(super) len: usize,
+    pub(super) obs: Vec<f32>,
+    pub(super) next_obs: Vec<f32>,
+    pub(super) act: Vec<f32>,
+    pub(super) reward: Vec<f32>,
+    pub(super) done: Vec<f32>,
 }
 
 /// A sampled minibatch, reused across updates.

@@ -119,30 +119,75 @@ fn alpha_loss_gradient_matches_finite_differences() {
     });
 }
 
-/// Runs a tiny agent for 120 steps on `x' = x + a/2` with reward `−|x'|` and returns its
-/// deterministic actions at a few probe states.
-fn short_run(seed: u64) -> Vec<u32> {
-    let cfg = SacConfig::default()
+fn tiny_config(seed: u64) -> SacConfig {
+    SacConfig::default()
         .seed(seed)
         .hidden(vec![16, 16])
         .batch_size(8)
-        .learning_starts(30);
-    let mut sac = Sac::new(cfg, 1, 1);
-    let mut x = [0.5f32];
-    for _ in 0..120 {
+        .learning_starts(30)
+}
+
+/// Runs `sac` for `steps` steps on `x' = x + a/2` with reward `−|x'|` from `x`; returns the
+/// final state.
+fn drive(sac: &mut Sac, mut x: [f32; 1], steps: usize) -> [f32; 1] {
+    for _ in 0..steps {
         let a = sac.act(&x);
         let next = [(x[0] + 0.5 * a[0]).clamp(-1.0, 1.0)];
         sac.observe(&x, &a, -next[0].abs(), &next, false);
         x = next;
     }
+    x
+}
+
+/// The agent's deterministic actions at a few probe states, as bits.
+fn probe(sac: &mut Sac) -> Vec<u32> {
     sac.act_deterministic(&[-0.8, -0.1, 0.3, 0.9])
         .iter()
         .map(|v| v.to_bits())
         .collect()
 }
 
+/// Runs a tiny agent for 120 steps and probes it.
+fn short_run(seed: u64) -> Vec<u32> {
+    let mut sac = Sac::new(tiny_config(seed), 1, 1);
+    drive(&mut sac, [0.5], 120);
+    probe(&mut sac)
+}
+
 #[test]
 fn a_seed_gives_bit_identical_learners() {
     assert_eq!(short_run(4), short_run(4));
     assert_ne!(short_run(4), short_run(5));
+}
+
+#[test]
+fn a_saved_state_continues_bit_identically() {
+    // stop past the warm-up with a buffer that has wrapped (capacity 50), then go on both ways
+    let mut sac = Sac::new(tiny_config(6).buffer_size(50), 1, 1);
+    let x = drive(&mut sac, [0.5], 70);
+    let mut file = StateFile::new("sac.safetensors");
+    sac.save_state(&mut file);
+    let bytes = file.to_bytes().unwrap();
+    let mut restored =
+        Sac::load_state(&StateFile::from_bytes(&bytes, "sac.safetensors").unwrap()).unwrap();
+    assert_eq!(restored.steps(), 70);
+    let (a, b) = (drive(&mut sac, x, 60), drive(&mut restored, x, 60));
+    assert_eq!(a[0].to_bits(), b[0].to_bits());
+    assert_eq!(probe(&mut sac), probe(&mut restored));
+    let (mut again, mut again_restored) = (StateFile::new("a"), StateFile::new("a"));
+    sac.save_state(&mut again);
+    restored.save_state(&mut again_restored);
+    assert_eq!(again, again_restored);
+
+    let mut broken = StateFile::from_bytes(&bytes, "sac.safetensors").unwrap();
+    broken.tensors.get_mut("sac.actor").unwrap().pop();
+    let err = Sac::load_state(&broken).unwrap_err().to_string();
+    assert!(
+        err.contains("sac.safetensors") && err.contains("sac.actor"),
+        "{err}"
+    );
+    let err = StateFile::from_bytes(b"junk", "x.safetensors")
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("x.safetensors"), "{err}");
 }

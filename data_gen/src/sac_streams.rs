@@ -1,0 +1,299 @@
+//! `ROOT/streams/`: the per-task learner streams of a SAC generation, finished or in progress.
+//!
+//! ```text
+//! ROOT/streams/config.json                     the SacGenConfig the streams are made with
+//! ROOT/streams/wall.json                       the generation's wall time so far, seconds
+//! ROOT/streams/task_NN.checkpoint.safetensors  task NN's learner mid-run (crate::sac_checkpoint)
+//! ROOT/streams/task_NN.npz                     task NN's whole stream (D4RL arrays), once finished
+//! ROOT/streams/task_NN.json                    its step and fault counts
+//! ```
+//!
+//! Resuming: opening a root with the same settings keeps what is there; a finished task is
+//! loaded, an unfinished one continues from its checkpoint (written every
+//! [`SacGenConfig::checkpoint_every`] steps, at the end of an episode) and ends bit-identical
+//! to an uninterrupted run; different settings are refused. A finished stream replaces its
+//! task's checkpoint. Every file is written atomically. The wall time adds each run's time up
+//! to its last checkpoint or finished task, so a killed run's time counts too.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use indicatif::ProgressBar;
+use physics_envs::seeding::derive_seed;
+use physics_envs::{EnvOptions, Problem, ProblemSpec, RewardVariant, problem};
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::write_atomic;
+use crate::sac_stream::{LearnerStream, TaskLearner};
+use crate::{DataError, SacGenConfig, TaskArrays, npz, sac_checkpoint};
+
+/// The progress of a SAC generation: tasks whose stream is ready, and environment steps over
+/// all tasks (resumed steps count as done).
+#[derive(Debug, Clone)]
+pub struct SacProgress {
+    /// Tasks finished (trained in this run or loaded).
+    pub tasks: ProgressBar,
+    /// Environment steps.
+    pub steps: ProgressBar,
+}
+
+impl SacProgress {
+    /// Bars that draw nothing (tests, libraries).
+    pub fn hidden() -> Self {
+        Self {
+            tasks: ProgressBar::hidden(),
+            steps: ProgressBar::hidden(),
+        }
+    }
+}
+
+/// Step and fault counts of a finished stream (`task_NN.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct StreamMeta {
+    env_steps: u64,
+    faulted: usize,
+}
+
+/// `wall.json`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct WallRecord {
+    seconds: f64,
+}
+
+/// The generation's wall time: what earlier runs recorded plus this run's time so far.
+#[derive(Debug)]
+struct WallClock {
+    path: PathBuf,
+    before: f64,
+    start: Instant,
+    /// Serialises the writers (tasks finish on several threads).
+    write: Mutex<()>,
+}
+
+impl WallClock {
+    fn open(path: PathBuf) -> Result<Self, DataError> {
+        let before = match fs::read(&path) {
+            Ok(bytes) => {
+                let r: WallRecord = serde_json::from_slice(&bytes)
+                    .map_err(|e| DataError::malformed(&path, e.to_string()))?;
+                r.seconds
+            }
+            Err(_) => 0.0,
+        };
+        Ok(Self {
+            path,
+            before,
+            start: Instant::now(),
+            write: Mutex::new(()),
+        })
+    }
+
+    fn seconds(&self) -> f64 {
+        self.before + self.start.elapsed().as_secs_f64()
+    }
+
+    fn save(&self) -> Result<(), DataError> {
+        let _guard = self.write.lock().unwrap_or_else(|e| e.into_inner());
+        let record = WallRecord {
+            seconds: self.seconds(),
+        };
+        let json = serde_json::to_vec(&record).expect("wall time serialises");
+        write_atomic(&self.path, &json)
+    }
+}
+
+/// What [`Streams::advance`] did to one task.
+#[derive(Debug, Clone)]
+pub struct Advance {
+    /// The task's whole stream, once it has reached its budget.
+    pub finished: Option<LearnerStream>,
+    /// Environment steps simulated by this call.
+    pub env_steps: u64,
+}
+
+/// An opened `ROOT/streams/` (module doc).
+pub struct Streams {
+    problem: Box<dyn Problem>,
+    cfg: SacGenConfig,
+    reward: RewardVariant,
+    dir: PathBuf,
+    clock: WallClock,
+}
+
+impl Streams {
+    /// Checks `cfg`, then opens (or starts) the streams of `root`; refuses a root whose
+    /// streams were made with other settings.
+    pub fn open(cfg: &SacGenConfig, root: &Path) -> Result<Self, DataError> {
+        let problem = problem(&cfg.problem)?;
+        let spec = problem.spec();
+        let reward = cfg.reward.unwrap_or(spec.default_reward());
+        spec.check_reward(reward)?;
+        let window = cfg.episodes + cfg.prompt_episodes;
+        if cfg.episodes == 0 || (window * spec.episode_len) as u64 > cfg.sac.learning_starts {
+            return Err(DataError::Invalid(format!(
+                "{} + {} episodes of {} steps must be at least 1 and fit in the {}-step random warm-up",
+                cfg.prompt_episodes, cfg.episodes, spec.episode_len, cfg.sac.learning_starts
+            )));
+        }
+        let resolved = SacGenConfig {
+            reward: Some(reward),
+            ..cfg.clone()
+        };
+        let dir = root.join("streams");
+        fs::create_dir_all(&dir).map_err(DataError::io(&dir))?;
+        let config_path = dir.join("config.json");
+        let json = serde_json::to_vec_pretty(&resolved).expect("config serialises");
+        match fs::read(&config_path) {
+            Ok(old) if old != json => {
+                return Err(DataError::Invalid(format!(
+                    "{} holds streams made with other settings; use another --out",
+                    root.display()
+                )));
+            }
+            Ok(_) => {}
+            Err(_) => write_atomic(&config_path, &json)?,
+        }
+        let clock = WallClock::open(dir.join("wall.json"))?;
+        Ok(Self {
+            problem,
+            cfg: resolved,
+            reward,
+            dir,
+            clock,
+        })
+    }
+
+    /// The settings, with the reward variant resolved.
+    pub fn config(&self) -> &SacGenConfig {
+        &self.cfg
+    }
+
+    /// The problem's spec.
+    pub fn spec(&self) -> &ProblemSpec {
+        self.problem.spec()
+    }
+
+    /// The reward variant of the datasets.
+    pub fn reward(&self) -> RewardVariant {
+        self.reward
+    }
+
+    /// Records the generation's wall time so far (earlier runs included) in `wall.json` and
+    /// returns it, seconds.
+    pub fn record_wall_time(&self) -> Result<f64, DataError> {
+        self.clock.save()?;
+        Ok(self.clock.seconds())
+    }
+
+    fn path(&self, task: usize, ext: &str) -> PathBuf {
+        self.dir.join(format!("task_{task:02}.{ext}"))
+    }
+
+    /// Advances task `task`'s learner to `steps` environment steps (at most its budget,
+    /// `steps_per_task`, and at the end of an episode), from its checkpoint if it has one, and
+    /// checkpoints it on the way and where it stops. Once the budget is reached the stream is
+    /// saved as finished and returned. `progress.steps` advances with every episode.
+    pub fn advance(
+        &self,
+        task: usize,
+        steps: u64,
+        progress: &SacProgress,
+    ) -> Result<Advance, DataError> {
+        let spec = self.problem.spec();
+        let budget = self.cfg.steps_per_task;
+        let (data_path, meta_path) = (self.path(task, "npz"), self.path(task, "json"));
+        let checkpoint = self.path(task, "checkpoint.safetensors");
+        if data_path.exists() && meta_path.exists() {
+            let stream = self.load_finished(&data_path, &meta_path)?;
+            remove_if_present(&checkpoint)?;
+            progress.steps.inc(budget);
+            return Ok(Advance {
+                finished: Some(stream),
+                env_steps: 0,
+            });
+        }
+        let sac = self
+            .cfg
+            .sac
+            .clone()
+            .seed(derive_seed(self.cfg.seed, &[task as u64]));
+        let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
+        let mut learner = if checkpoint.exists() {
+            sac_checkpoint::load(&checkpoint, task, &sac, obs_dim, act_dim)?
+        } else {
+            TaskLearner::new(task, sac, obs_dim, act_dim, self.cfg.seed)
+        };
+        let resumed = learner.stream.env_steps;
+        progress.steps.inc(resumed);
+        let mut saved = resumed;
+        // SAC learns from the per-step reward; delayed datasets are written from it
+        let options = EnvOptions::default().reward(self.reward.per_step());
+        let mut env = self.problem.make_env(task, options)?;
+        learner.run(env.as_mut(), steps.min(budget), |t, n| {
+            progress.steps.inc(n);
+            let at = t.stream.env_steps;
+            if at < budget && at - saved >= self.cfg.checkpoint_every {
+                self.checkpoint(&checkpoint, t)?;
+                saved = at;
+            }
+            Ok(())
+        })?;
+        let env_steps = learner.stream.env_steps - resumed;
+        if learner.stream.env_steps < budget {
+            if learner.stream.env_steps > saved {
+                self.checkpoint(&checkpoint, &learner)?;
+            }
+            return Ok(Advance {
+                finished: None,
+                env_steps,
+            });
+        }
+        let arrays = TaskArrays::from_episodes(&learner.stream.episodes, obs_dim, act_dim);
+        write_atomic(&data_path, &npz::encode(&arrays.to_arrays(), &data_path)?)?;
+        let meta = StreamMeta {
+            env_steps: learner.stream.env_steps,
+            faulted: learner.stream.faulted,
+        };
+        let json = serde_json::to_vec_pretty(&meta).expect("stream meta serialises");
+        write_atomic(&meta_path, &json)?;
+        remove_if_present(&checkpoint)?;
+        self.clock.save()?;
+        Ok(Advance {
+            finished: Some(learner.stream),
+            env_steps,
+        })
+    }
+
+    fn checkpoint(&self, path: &Path, learner: &TaskLearner) -> Result<(), DataError> {
+        sac_checkpoint::save(path, learner)?;
+        self.clock.save()
+    }
+
+    fn load_finished(
+        &self,
+        data_path: &Path,
+        meta_path: &Path,
+    ) -> Result<LearnerStream, DataError> {
+        let spec = self.problem.spec();
+        let text = fs::read_to_string(meta_path).map_err(DataError::io(meta_path))?;
+        let meta: StreamMeta = serde_json::from_str(&text)
+            .map_err(|e| DataError::malformed(meta_path, e.to_string()))?;
+        let bytes = fs::read(data_path).map_err(DataError::io(data_path))?;
+        let arrays = npz::decode(&bytes, data_path)?;
+        let data = TaskArrays::from_arrays(arrays, spec.obs_dim, spec.act_dim, data_path)?;
+        Ok(LearnerStream {
+            episodes: data.episodes(),
+            env_steps: meta.env_steps,
+            faulted: meta.faulted,
+        })
+    }
+}
+
+fn remove_if_present(path: &Path) -> Result<(), DataError> {
+    match fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(DataError::io(path)(e)),
+        _ => Ok(()),
+    }
+}

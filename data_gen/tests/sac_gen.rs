@@ -2,24 +2,16 @@
 //! dataset format, the random data are the learner's uniform warm-up, and a re-run resumes
 //! from the per-task streams with identical files.
 
-use data_gen::{Dataset, Quality, SacGenConfig, generate_sac};
-use indicatif::ProgressBar;
-use model::sac::SacConfig;
+mod common;
 
-fn tiny() -> SacGenConfig {
-    let mut cfg = SacGenConfig::quick("cheetah-vel").steps_per_task(800);
-    cfg.sac = SacConfig::default()
-        .hidden(vec![16, 16])
-        .batch_size(16)
-        .learning_starts(600);
-    cfg
-}
+use common::tiny;
+use data_gen::{Dataset, Quality, SacProgress, generate_sac};
 
 #[test]
 fn all_qualities_are_written_and_a_rerun_resumes() {
     let root = tempfile::tempdir().unwrap();
     let qualities = [Quality::Random, Quality::Medium, Quality::Expert];
-    let bar = ProgressBar::hidden();
+    let bar = SacProgress::hidden();
     let first = generate_sac(&tiny(), &qualities, root.path(), &bar).unwrap();
     assert_eq!(first.len(), 3);
     assert!(first[0].env_steps >= 40 * 800);

@@ -4,10 +4,12 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use crate::delayed_reward::DelayedReward;
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
 use crate::tasks::ml1::{Ml1, Ml1Kind};
+use crate::time_limit::TimeLimit;
 use crate::{Env, ProblemError};
 
 /// The problem ids, in the paper's order of presentation.
@@ -132,6 +134,22 @@ impl ProblemSpec {
     /// The default reward variant.
     pub fn default_reward(&self) -> RewardVariant {
         self.reward_variants[0]
+    }
+
+    /// `env` behind the time limit and, for the delayed variant, the reward delay: the
+    /// environment `make_env` hands out. Fails if the problem does not offer the variant.
+    pub fn wrap<E: Env + 'static>(
+        &self,
+        options: EnvOptions,
+        env: E,
+    ) -> Result<Box<dyn Env>, ProblemError> {
+        let variant = options.reward.unwrap_or(self.default_reward());
+        self.check_reward(variant)?;
+        let limited = TimeLimit::new(env, self.episode_len);
+        Ok(match variant {
+            RewardVariant::Delayed => Box::new(DelayedReward::new(limited)),
+            _ => Box::new(limited),
+        })
     }
 
     /// Checks that the problem offers `variant`.

@@ -9,9 +9,7 @@ use rand_distr::StandardNormal;
 use rapier3d::math::Vector;
 use serde::Deserialize;
 
-use crate::delayed_reward::DelayedReward;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::time_limit::TimeLimit;
 use crate::{Env, EnvOptions, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
 
 /// Episode settings (`[episode]` in a locomotion task file).
@@ -145,13 +143,7 @@ impl LocomotionProblem {
         options: EnvOptions,
         env: E,
     ) -> Result<Box<dyn Env>, ProblemError> {
-        let variant = options.reward.unwrap_or(self.spec.default_reward());
-        self.spec.check_reward(variant)?;
-        let limited = TimeLimit::new(env, self.spec.episode_len);
-        Ok(match variant {
-            RewardVariant::Delayed => Box::new(DelayedReward::new(limited)),
-            _ => Box::new(limited),
-        })
+        self.spec.wrap(options, env)
     }
 }
 

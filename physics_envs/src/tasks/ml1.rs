@@ -26,7 +26,6 @@ use crate::robots::sawyer::{SawyerModel, SawyerScene};
 use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
 };
-use crate::time_limit::TimeLimit;
 use crate::{
     Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, RewardVariant,
     Split, Step, Task,
@@ -207,7 +206,7 @@ impl Ml1 {
             task_dim: 3,
             episode_len: file.episode.length,
             tasks,
-            reward_variants: vec![RewardVariant::Dense],
+            reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: file.episode.rtg_scale,
             has_success: true,
         };
@@ -251,12 +250,7 @@ impl Problem for Ml1 {
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        self.spec
-            .check_reward(options.reward.unwrap_or(self.spec.default_reward()))?;
-        Ok(Box::new(TimeLimit::new(
-            self.task_env(task)?,
-            self.spec.episode_len,
-        )))
+        self.spec.wrap(options, self.task_env(task)?)
     }
 }
 

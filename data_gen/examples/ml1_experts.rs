@@ -15,7 +15,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("ml1-pick-place", ScriptedTask::PickPlace),
     ] {
         let p = problem(id)?;
-        let (mut firsts, mut failed, mut returns, mut at_end) = (Vec::new(), Vec::new(), Vec::new(), 0);
+        let (mut firsts, mut failed, mut returns, mut at_end) =
+            (Vec::new(), Vec::new(), Vec::new(), 0);
         for task in 0..p.spec().tasks.len() {
             let mut env = p.make_env(task, EnvOptions::default())?;
             let mut expert = MetaWorldExpert::new(task_kind);

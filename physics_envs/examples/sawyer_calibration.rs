@@ -18,7 +18,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             curve.push(format!("{:.3}", scene.gripper_opening()));
         }
     }
-    println!("| gripper opening after 1/2/3/5/10/15 close steps | {} | 0.999 / 0.983 / 0.957 / 0.881 / 0.587 / 0.284 |", curve.join(" / "));
+    println!(
+        "| gripper opening after 1/2/3/5/10/15 close steps | {} | 0.999 / 0.983 / 0.957 / 0.881 / 0.587 / 0.284 |",
+        curve.join(" / ")
+    );
 
     let mut scene = model.build(puck);
     for _ in 0..40 {
@@ -36,7 +39,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         scene.step(-1.0)?;
     }
     let rest = scene.mocap_position().distance(scene.hand_position());
-    println!("| hand-mocap distance 40 steps after stopping | {:.2} mm | ≈ 5 mm (sag) |", 1000.0 * rest);
+    println!(
+        "| hand-mocap distance 40 steps after stopping | {:.2} mm | ≈ 5 mm (sag) |",
+        1000.0 * rest
+    );
 
     let mut scene = model.build(puck);
     for _ in 0..60 {

@@ -3,11 +3,15 @@
 use crate::EnvError;
 
 /// Why an episode was ended by the simulator rather than by the task.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, thiserror::Error,
+)]
 pub enum Fault {
     /// The physics state became NaN or infinite.
+    #[error("the physics state became NaN or infinite")]
     NonFiniteState,
     /// rapier quarantined (silently froze) a body because its state went non-finite.
+    #[error("rapier quarantined a body whose state went non-finite")]
     Quarantined,
 }
 

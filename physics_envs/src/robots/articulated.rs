@@ -26,6 +26,7 @@ use rapier3d_mjcf::{MjcfDofKind, MjcfLoaderOptions, MjcfRobot};
 
 use serde::Deserialize;
 
+use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::robots::soft_limit::SoftLimit;
 use crate::{Fault, ProblemError};
 
@@ -429,23 +430,6 @@ pub struct Articulation {
 }
 
 impl Articulation {
-    fn multibody(&self) -> &Multibody {
-        self.world
-            .multibody_joints
-            .get_multibody(self.multibody)
-            .expect("multibody exists")
-    }
-
-    /// The bodies and the multibody, borrowed together.
-    fn bodies_and_multibody(&mut self) -> (&mut RigidBodySet, &mut Multibody) {
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.multibody)
-            .expect("multibody exists");
-        (&mut self.world.bodies, mb)
-    }
-
     /// Places the robot in state (`qpos`, `qvel`), MuJoCo layouts, as seen from the nominal
     /// build pose (all generalised coordinates zero).
     fn set_state(&mut self, qpos: &[f32], qvel: &[f32]) {
@@ -454,10 +438,10 @@ impl Articulation {
             let r = Rotation::from_xyzw(qpos[4], qpos[5], qpos[6], qpos[3]).normalize();
             let pose = Pose::from_parts(Vector::new(qpos[0], qpos[1], qpos[2]), r);
             self.world.bodies[self.root_body].set_position(pose, true);
-            let (bodies, mb) = self.bodies_and_multibody();
+            let (bodies, mb) = self.world.bodies_and_robot(self.multibody);
             mb.forward_kinematics(bodies, true);
         }
-        let ndofs = self.multibody().ndofs();
+        let ndofs = self.world.robot(self.multibody).ndofs();
         let mut disp = vec![0.0; ndofs];
         if self.root == RootKind::Planar {
             disp[self.root_dof..self.root_dof + 3].copy_from_slice(&qpos[..3]);
@@ -467,7 +451,7 @@ impl Articulation {
         }
         let root_rotation = *self.world.bodies[self.root_body].rotation();
         let (root, root_dof) = (self.root, self.root_dof);
-        // Field borrows, not `bodies_and_multibody`: the hinges are read while the multibody
+        // Field borrows, not `bodies_and_robot`: the hinges are read while the multibody
         // is written.
         let mb = self
             .world
@@ -496,14 +480,14 @@ impl Articulation {
         for (h, &qd) in self.hinges.iter().zip(&qvel[nv..]) {
             v[h.dof] = qd;
         }
-        let (bodies, mb) = self.bodies_and_multibody();
+        let (bodies, mb) = self.world.bodies_and_robot(self.multibody);
         mb.forward_kinematics(bodies, false);
         mb.update_rigid_bodies(bodies, true);
     }
 
     /// MuJoCo's `qpos`: root coordinates then hinge angles.
     pub fn qpos(&self) -> Vec<f32> {
-        let mb = self.multibody();
+        let mb = self.world.robot(self.multibody);
         let root = mb.link(self.root_link).expect("root link");
         let mut q = Vec::with_capacity(self.root.nq() + self.hinges.len());
         match self.root {
@@ -527,7 +511,7 @@ impl Articulation {
     /// MuJoCo's `qvel`: root velocities (a free root's angular velocity in the body frame)
     /// then hinge velocities.
     pub fn qvel(&self) -> Vec<f32> {
-        let mb = self.multibody();
+        let mb = self.world.robot(self.multibody);
         let v = mb.generalized_velocity();
         let d = self.root_dof;
         let mut out = Vec::with_capacity(self.root.nv() + self.hinges.len());
@@ -568,7 +552,8 @@ impl Articulation {
 
     /// World poses of the robot's links, root first.
     pub fn link_poses(&self) -> Vec<Pose> {
-        self.multibody()
+        self.world
+            .robot(self.multibody)
             .links()
             .map(|l| *self.world.bodies[l.rigid_body_handle()].position())
             .collect()
@@ -577,7 +562,7 @@ impl Articulation {
     /// The robot's centre of mass in world coordinates.
     pub fn center_of_mass(&self) -> Vector {
         let (mut m, mut c) = (0.0, Vector::ZERO);
-        for link in self.multibody().links() {
+        for link in self.world.robot(self.multibody).links() {
             let rb = &self.world.bodies[link.rigid_body_handle()];
             m += rb.mass();
             c += rb.mass() * rb.center_of_mass();
@@ -588,7 +573,7 @@ impl Articulation {
     /// Total angular momentum of the robot's bodies about the world origin, from the
     /// generalised velocities (the link velocities lag a substep).
     pub fn angular_momentum(&self) -> Vector {
-        let mb = self.multibody();
+        let mb = self.world.robot(self.multibody);
         let v = mb.generalized_velocity();
         let mut l = Vector::ZERO;
         for (id, link) in mb.links().enumerate() {
@@ -606,7 +591,7 @@ impl Articulation {
 
     /// Each hinge's inverse inertia diag(M⁻¹) at the current pose, armature included.
     fn inverse_inertia(&mut self) -> Vec<f32> {
-        let (bodies, mb) = self.bodies_and_multibody();
+        let (bodies, mb) = self.world.bodies_and_robot(self.multibody);
         let diag = mb.dof_inverse_inertia(bodies);
         self.hinges.iter().map(|h| diag[h.dof]).collect()
     }
@@ -644,11 +629,8 @@ impl Articulation {
         if !self.world.quarantine().is_empty() {
             return Err(Fault::Quarantined);
         }
-        let mb = self.multibody();
-        let finite = mb.generalized_velocity().iter().all(|x| x.is_finite())
-            && mb
-                .links()
-                .all(|l| l.joint().coords().iter().all(|x| x.is_finite()))
+        let mb = self.world.robot(self.multibody);
+        let finite = is_finite(mb)
             && self.world.bodies[self.root_body]
                 .position()
                 .translation

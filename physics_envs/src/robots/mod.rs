@@ -2,5 +2,6 @@
 
 pub mod articulated;
 pub mod point_maze;
+pub mod robot_world;
 pub mod sawyer;
 pub mod soft_limit;

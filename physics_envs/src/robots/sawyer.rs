@@ -30,6 +30,7 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs}
 use serde::Deserialize;
 
 use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
+use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::{Fault, ProblemError};
 
 /// `[physics]` of the scene file.
@@ -300,7 +301,7 @@ impl SawyerModel {
                 message: format!("the hand reset faulted ({fault:?}): check [arm] reset_qpos"),
             })?;
         }
-        let mb = scene.multibody();
+        let mb = scene.world.robot(scene.multibody);
         Ok(HomeState {
             coords: coords_of(mb),
             velocities: mb.generalized_velocity().iter().copied().collect(),
@@ -563,25 +564,9 @@ pub struct SawyerScene {
 }
 
 impl SawyerScene {
-    fn multibody(&self) -> &Multibody {
-        self.world
-            .multibody_joints
-            .get_multibody(self.multibody)
-            .expect("multibody exists")
-    }
-
-    fn bodies_and_multibody(&mut self) -> (&mut RigidBodySet, &mut Multibody) {
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.multibody)
-            .expect("multibody exists");
-        (&mut self.world.bodies, mb)
-    }
-
     /// Sets all generalised coordinates and velocities, from the nominal pose.
     fn set_coords(&mut self, coords: &[f32], velocities: &[f32]) {
-        let (bodies, mb) = self.bodies_and_multibody();
+        let (bodies, mb) = self.world.bodies_and_robot(self.multibody);
         let current = coords_of(mb);
         let disp: Vec<f32> = coords.iter().zip(&current).map(|(a, b)| a - b).collect();
         mb.apply_displacements(&disp);
@@ -595,13 +580,13 @@ impl SawyerScene {
 
     /// The seven arm angles (rad).
     pub fn arm_qpos(&self) -> [f32; 7] {
-        let c = coords_of(self.multibody());
+        let c = coords_of(self.world.robot(self.multibody));
         self.arm.map(|(_, dof)| c[dof])
     }
 
     /// Places the arm at `q` (rad), at rest, keeping the fingers where they are.
     pub fn set_arm_qpos(&mut self, q: &[f32; 7]) {
-        let mut c = coords_of(self.multibody());
+        let mut c = coords_of(self.world.robot(self.multibody));
         for (&(_, dof), &x) in self.arm.iter().zip(q) {
             c[dof] = x;
         }
@@ -611,7 +596,7 @@ impl SawyerScene {
 
     /// The finger slide positions (m): right, left.
     pub fn finger_qpos(&self) -> [f32; 2] {
-        let c = coords_of(self.multibody());
+        let c = coords_of(self.world.robot(self.multibody));
         self.fingers.map(|(_, dof)| c[dof])
     }
 
@@ -731,11 +716,8 @@ impl SawyerScene {
         if !self.world.quarantine().is_empty() {
             return Err(Fault::Quarantined);
         }
-        let mb = self.multibody();
-        let finite = mb.generalized_velocity().iter().all(|x| x.is_finite())
-            && mb
-                .links()
-                .all(|l| l.joint().coords().iter().all(|x| x.is_finite()))
+        let mb = self.world.robot(self.multibody);
+        let finite = is_finite(mb)
             && self.puck_pose().translation.is_finite()
             && self.world.bodies[self.puck].linvel().is_finite();
         if finite {

@@ -135,7 +135,8 @@ pub struct GenReport {
     pub dir: PathBuf,
     /// Environment steps simulated, all kinds of episodes included.
     pub env_steps: usize,
-    /// Fraction of main episodes in which the expert reported the task solved (experts only).
+    /// Fraction of main episodes in which the expert reported the task solved (experts that
+    /// report it only).
     pub solved_rate: Option<f32>,
     /// Wall time, seconds.
     pub seconds: f64,
@@ -144,23 +145,26 @@ pub struct GenReport {
 /// Builds a fresh policy for one episode.
 type PolicyFactory = Box<dyn Fn() -> Box<dyn Policy> + Sync>;
 
-/// The policy that produces `quality` data for `problem`, and its name for the manifest.
+/// The policy that produces `quality` data for `problem`, its name for the manifest, and
+/// whether it reports the task solved ([`Policy::solved`]; only the maze2d controller does).
 fn policy_for(
     problem: &dyn Problem,
     quality: Quality,
-) -> Result<(PolicyFactory, &'static str), DataError> {
+) -> Result<(PolicyFactory, &'static str, bool), DataError> {
     let act_dim = problem.spec().act_dim;
     let id = problem.spec().id.as_str();
     match (id, quality) {
         (_, Quality::Random) => Ok((
             Box::new(move || Box::new(UniformRandom::new(act_dim, -1.0, 1.0))),
             "uniform-random",
+            false,
         )),
         ("maze2d", Quality::Expert) => {
             let layout = Maze2d::load()?.layout().clone();
             Ok((
                 Box::new(move || Box::new(WaypointExpert::new(layout.clone()))),
                 "d4rl-waypoint-controller",
+                true,
             ))
         }
         ("maze2d", Quality::Medium) => Err(DataError::Invalid(
@@ -175,6 +179,7 @@ fn policy_for(
             Ok((
                 Box::new(move || Box::new(MetaWorldExpert::new(task))),
                 "metaworld-scripted-policy",
+                false,
             ))
         }
         (id, q) => Err(DataError::Invalid(format!("no {q} generator for '{id}' yet"))),
@@ -350,8 +355,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         return Err(DataError::Invalid("--episodes must be at least 1".into()));
     }
     let options = EnvOptions::default().reward(reward);
-    let (factory, generator) = policy_for(problem.as_ref(), cfg.quality)?;
-    let (random, _) = policy_for(problem.as_ref(), Quality::Random)?;
+    let (factory, generator, reports_solved) = policy_for(problem.as_ref(), cfg.quality)?;
+    let (random, _, _) = policy_for(problem.as_ref(), Quality::Random)?;
     let staging = Staging::new(out)?;
 
     let mut jobs = Vec::new();
@@ -413,7 +418,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         manifest,
         dir,
         env_steps,
-        solved_rate: (cfg.quality == Quality::Expert).then(|| solved as f32 / main_total as f32),
+        solved_rate: (cfg.quality == Quality::Expert && reports_solved)
+            .then(|| solved as f32 / main_total as f32),
         seconds: start.elapsed().as_secs_f64(),
     })
 }

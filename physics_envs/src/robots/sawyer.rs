@@ -472,12 +472,22 @@ impl SawyerModel {
             ))
             .build();
         world.impulse_joints.insert(mocap, hand, weld, true);
+        // The mass properties now rather than at the first step (the same values), so that
+        // `SawyerScene::links` reports them on a fresh scene.
         for (_, rb) in world.bodies.iter_mut() {
+            rb.recompute_mass_properties_from_colliders(&world.colliders);
             rb.wake_up(true);
         }
+        let links = self
+            .link_names
+            .iter()
+            .cloned()
+            .zip(handles.links.iter().map(|l| l.body))
+            .collect();
         SawyerScene {
             world,
             multibody: root,
+            links,
             arm,
             fingers,
             hand,
@@ -550,6 +560,8 @@ fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, urdf_rs::Rob
 pub struct SawyerScene {
     world: PhysicsWorld,
     multibody: MultibodyIndex,
+    /// Every URDF link's name and body, in URDF order.
+    links: Vec<(String, RigidBodyHandle)>,
     /// (link id, DoF) of each arm hinge.
     arm: [(usize, usize); 7],
     /// (link id, DoF) of the right and left finger.
@@ -603,6 +615,23 @@ impl SawyerScene {
     /// The world pose of a rigid body of the scene.
     fn pose(&self, h: RigidBodyHandle) -> Pose {
         *self.world.bodies[h].position()
+    }
+
+    /// Each URDF link's name, mass properties in its frame (mass, centre of mass, inertia) and
+    /// the world pose of its frame (MuJoCo's `xpos`/`xquat` for the link's body), in URDF
+    /// order: what a cross-check compares with MuJoCo's import of the same file.
+    pub fn links(&self) -> Vec<(String, MassProperties, Pose)> {
+        self.links
+            .iter()
+            .map(|(name, h)| {
+                let rb = &self.world.bodies[*h];
+                (
+                    name.clone(),
+                    rb.mass_properties().local_mprops,
+                    self.pose(*h),
+                )
+            })
+            .collect()
     }
 
     /// The `hand` body's position (Meta-World's `hand` xpos, obs[0:3]).

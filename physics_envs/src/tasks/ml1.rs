@@ -79,6 +79,76 @@ impl Ml1Kind {
 /// Radius inside which push and pick-place pay the full reward of 10 (`TARGET_RADIUS`).
 const TARGET_RADIUS: f32 = 0.05;
 
+/// Everything Meta-World's v2 rewards read at one step: the state after the step, what the
+/// reset recorded, the task and the action's grip. [`Ml1Env`] fills it from its scene; the
+/// cross-check fills it from Meta-World's own transitions.
+#[derive(Debug, Clone, Copy)]
+pub struct RewardInput {
+    /// The caging quantities: a[3], the object, the tool centre and the pads (left, right),
+    /// now and at reset.
+    pub caging: CagingInput,
+    /// obs[3], the gripper opening.
+    pub opening: f32,
+    /// The goal.
+    pub target: Vector,
+    /// Where the hand reset puts the hand (`hand_init_pos`): reach's margin is measured from it.
+    pub hand_init: Vector,
+}
+
+impl Ml1Kind {
+    /// The v2 reward and success of one step (reach-v2, push-v2, pick-place-v2
+    /// `compute_reward` and `evaluate_state`).
+    pub fn evaluate(self, input: &RewardInput) -> Outcome {
+        let c = &input.caging;
+        let (obj, tcp, target) = (c.obj, c.tcp, input.target);
+        let obj_to_target = obj.distance(target);
+        let in_place = tolerance(
+            obj_to_target,
+            0.0,
+            TARGET_RADIUS,
+            c.obj_init.distance(target),
+        );
+        let tcp_to_obj = obj.distance(tcp);
+        match self {
+            Ml1Kind::Reach => {
+                let d = tcp.distance(target);
+                Outcome {
+                    reward: 10.0 * tolerance(d, 0.0, 0.05, input.hand_init.distance(target)),
+                    success: d <= self.success_radius(),
+                }
+            }
+            Ml1Kind::Push => {
+                let grasped = gripper_caging(c, 0.015, 0.05, 0.005, true);
+                let mut reward = 2.0 * grasped;
+                if tcp_to_obj < 0.02 && input.opening > 0.0 {
+                    reward += 1.0 + reward + 5.0 * in_place;
+                }
+                if obj_to_target < TARGET_RADIUS {
+                    reward = 10.0;
+                }
+                Outcome {
+                    reward,
+                    success: obj_to_target <= self.success_radius(),
+                }
+            }
+            Ml1Kind::PickPlace => {
+                let grasped = pick_place_caging(c);
+                let mut reward = hamacher_product(grasped, in_place);
+                if tcp_to_obj < 0.02 && input.opening > 0.0 && obj.z - 0.01 > c.obj_init.z {
+                    reward += 1.0 + 5.0 * in_place;
+                }
+                if obj_to_target < TARGET_RADIUS {
+                    reward = 10.0;
+                }
+                Outcome {
+                    reward,
+                    success: obj_to_target <= self.success_radius(),
+                }
+            }
+        }
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SplitSection {
@@ -293,6 +363,11 @@ impl Ml1Env {
         self.target
     }
 
+    /// Where the reset places the object (the task's object position).
+    pub fn object_init(&self) -> Vector {
+        self.obj_init
+    }
+
     fn left_right_pads(scene: &SawyerScene) -> [Vector; 2] {
         let [right, left] = scene.pad_positions();
         [left, right]
@@ -319,69 +394,24 @@ impl Ml1Env {
         obs
     }
 
-    /// The v2 reward and success of the state the scene is in after action `action`; public
-    /// so the cross-check can score Meta-World's transitions with it.
-    pub fn evaluate(&self, action: &[f32]) -> Outcome {
+    /// The v2 reward and success of the state the scene is in after action `action`.
+    fn evaluate(&self, action: &[f32]) -> Outcome {
         let scene = self.scene();
         let init = self.init.expect("reset before evaluating");
-        let tcp = scene.tcp_center();
-        let obj = scene.puck_pose().translation;
-        let opened = scene.gripper_opening();
-        let caging = CagingInput {
-            grip: action[3],
-            obj,
-            obj_init: self.obj_init,
-            tcp,
-            tcp_init: init.tcp,
-            pads: Self::left_right_pads(scene),
-            pads_init: init.pads,
-        };
-        let obj_to_target = obj.distance(self.target);
-        let in_place = tolerance(
-            obj_to_target,
-            0.0,
-            TARGET_RADIUS,
-            self.obj_init.distance(self.target),
-        );
-        let tcp_to_obj = obj.distance(tcp);
-        match self.kind {
-            Ml1Kind::Reach => {
-                let hand_init = Vector::from_array(self.model.params().mocap.hand_init);
-                let d = tcp.distance(self.target);
-                Outcome {
-                    reward: 10.0 * tolerance(d, 0.0, 0.05, hand_init.distance(self.target)),
-                    success: d <= self.kind.success_radius(),
-                }
-            }
-            Ml1Kind::Push => {
-                let grasped = gripper_caging(&caging, 0.015, 0.05, 0.005, true);
-                let mut reward = 2.0 * grasped;
-                if tcp_to_obj < 0.02 && opened > 0.0 {
-                    reward += 1.0 + reward + 5.0 * in_place;
-                }
-                if obj_to_target < TARGET_RADIUS {
-                    reward = 10.0;
-                }
-                Outcome {
-                    reward,
-                    success: obj_to_target <= self.kind.success_radius(),
-                }
-            }
-            Ml1Kind::PickPlace => {
-                let grasped = pick_place_caging(&caging);
-                let mut reward = hamacher_product(grasped, in_place);
-                if tcp_to_obj < 0.02 && opened > 0.0 && obj.z - 0.01 > self.obj_init.z {
-                    reward += 1.0 + 5.0 * in_place;
-                }
-                if obj_to_target < TARGET_RADIUS {
-                    reward = 10.0;
-                }
-                Outcome {
-                    reward,
-                    success: obj_to_target <= self.kind.success_radius(),
-                }
-            }
-        }
+        self.kind.evaluate(&RewardInput {
+            caging: CagingInput {
+                grip: action[3],
+                obj: scene.puck_pose().translation,
+                obj_init: self.obj_init,
+                tcp: scene.tcp_center(),
+                tcp_init: init.tcp,
+                pads: Self::left_right_pads(scene),
+                pads_init: init.pads,
+            },
+            opening: scene.gripper_opening(),
+            target: self.target,
+            hand_init: Vector::from_array(self.model.params().mocap.hand_init),
+        })
     }
 }
 

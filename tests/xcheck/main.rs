@@ -1,13 +1,15 @@
 //! The cross-check against MuJoCo and PyTorch: `cargo test --features xcheck --test xcheck`.
 //!
-//! The same MJCF files from `assets/` run in mpdt (rapier) and in MuJoCo, and the same DT
-//! weights and batch in mpdt's model and in a PyTorch reference (the Python side in this
-//! folder, in a venv the harness installs itself). Every comparison is a row of
+//! The same MJCF and URDF files from `assets/` run in mpdt (rapier) and in MuJoCo, mpdt's ML1
+//! rewards and experts meet Meta-World's own envs and scripted policies on the same task
+//! positions, and the same DT weights and batch run in mpdt's model and in a PyTorch reference
+//! (the Python side in this folder, in a venv the harness installs itself). Every comparison is a row of
 //! `target/xcheck/report.md` with mpdt's value, the reference's and the tolerance; rows without
 //! a tolerance are reported, not asserted. The test fails after writing the report if an
 //! asserted row is out of tolerance.
 
 mod python;
+mod sawyer;
 
 use std::fmt::Write as _;
 
@@ -16,6 +18,7 @@ use model::{
     AdamW, Batch, Checkpoint, DecisionTransformer, Mode, ModelConfig, ParamIndex, PromptKind,
     Scalar, StateStats, TrainConfig, Workspace, synthetic_batch,
 };
+use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
 use physics_envs::tasks::{ant_dir::AntDir, cheetah_vel::CheetahVel};
 use physics_envs::{Env, EnvOptions, Problem};
 use rand::{Rng, SeedableRng};
@@ -51,6 +54,26 @@ impl Report {
         });
     }
 
+    /// A row asserted by the caller (`pass`), with values and tolerance as the caller shows them.
+    fn asserted(
+        &mut self,
+        check: &'static str,
+        quantity: String,
+        mpdt: String,
+        reference: String,
+        tolerance: String,
+        pass: bool,
+    ) {
+        self.rows.push(Row {
+            check,
+            quantity,
+            mpdt,
+            mujoco: reference,
+            tolerance,
+            pass: Some(pass),
+        });
+    }
+
     /// A row reported side by side, not asserted.
     fn side_by_side(
         &mut self,
@@ -72,9 +95,10 @@ impl Report {
     fn markdown(&self) -> String {
         let mut s = String::from(
             "# mpdt against MuJoCo and PyTorch\n\nWritten by `cargo test --features xcheck --test \
-             xcheck`. Checks 1–5: the same MJCF files in both engines, the reference is MuJoCo; \
-             check 6: the same DT weights and batch, the reference is PyTorch (float64). Python \
-             stack as pinned in `tests/xcheck/requirements.txt`.\n\n\
+             xcheck`. Checks 1–5: the same MJCF and URDF files in both engines, the reference \
+             is MuJoCo (for the Sawyer's rewards and experts, Meta-World v3 on MuJoCo with \
+             mpdt's task positions); check 6: the same DT weights and batch, the reference is \
+             PyTorch (float64). Python stack as pinned in `tests/xcheck/requirements.txt`.\n\n\
              | check | quantity | mpdt | reference | tolerance | result |\n|---|---|---|---|---|---|\n",
         );
         for r in &self.rows {
@@ -83,11 +107,17 @@ impl Report {
                 Some(false) => "**FAIL**",
                 None => "—",
             };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} |",
-                r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance, result
-            );
+            // A `|` inside a cell (|Δreward|) would end the cell.
+            let cells: [&str; 6] = [
+                r.check,
+                &r.quantity,
+                &r.mpdt,
+                &r.mujoco,
+                &r.tolerance,
+                result,
+            ];
+            let cells = cells.map(|c| c.replace('|', "\\|"));
+            let _ = writeln!(s, "| {} |", cells.join(" | "));
         }
         s
     }
@@ -625,7 +655,13 @@ fn main_checks() -> Report {
         "assets/cheetah_vel/half_cheetah.xml",
     );
     check_model(&mut report, "ant", ant.model(), "assets/ant_dir/ant.xml");
+    let ml1: Vec<Ml1> = [Ml1Kind::Reach, Ml1Kind::Push, Ml1Kind::PickPlace]
+        .into_iter()
+        .map(|kind| Ml1::load(kind).unwrap())
+        .collect();
+    sawyer::check_model(&mut report, ml1[0].model());
     check_rewards(&mut report, &cheetah, &ant);
+    sawyer::check_rewards(&mut report, &ml1);
     let mut cheetah_nominal = cheetah.task_env(0).unwrap();
     cheetah_nominal.set_state(&cheetah.model().qpos0(), &vec![0.0; cheetah.model().nv()]);
     let mut ant_nominal = ant.task_env(0).unwrap();
@@ -656,6 +692,7 @@ fn main_checks() -> Report {
             healthy_z: Some([0.2, 1.0]),
         },
     );
+    sawyer::check_experts(&mut report, &ml1);
     check_datasets(&mut report);
     check_dt_parity(&mut report);
     report

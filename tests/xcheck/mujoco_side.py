@@ -3,7 +3,12 @@
 Usage: python mujoco_side.py JOB.json OUT.json
 
 Jobs (the "kind" field), each on an MJCF file from assets/ ("model" field, a path):
-  model   -- masses and body frames (xpos, xquat) at the given qpos configurations
+  model   -- masses, inertials (centre of mass and full inertia tensor in the body frame),
+             joint names and body frames (xpos, xquat) at the given qpos configurations; with
+             "keep_links" (for a URDF) the import keeps every link as a body and the file's
+             inertials (compiler fusestatic off, inertiafromgeom false, set through MjSpec:
+             the file is unchanged), and the answer adds the masses of the default import
+             ("default_masses": fixed links fused into their parents, inertia from geoms)
   settle  -- zero action from qpos0 for "steps" environment steps of "frame_skip" physics steps
   random  -- uniform random actions in [-1, 1] with the references' reset noise; per-step
              root x-velocity and episode lengths, terminating when "healthy_z" is given and the
@@ -23,24 +28,49 @@ import sys
 import numpy as np
 
 
-def load(path):
+def load(path, keep_links=False):
     import mujoco
 
-    m = mujoco.MjModel.from_xml_path(path)
+    if keep_links:
+        spec = mujoco.MjSpec.from_file(path)
+        spec.compiler.fusestatic = False
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        m = spec.compile()
+    else:
+        m = mujoco.MjModel.from_xml_path(path)
     return mujoco, m, mujoco.MjData(m)
 
 
-def model_job(job):
-    mujoco, m, d = load(job["model"])
+def body_masses(mujoco, m):
     names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(m.nbody)]
+    return names, {n: float(m.body_mass[i]) for i, n in enumerate(names) if n}
+
+
+def inertial(mujoco, m, i):
+    """Body i's centre of mass and inertia tensor about it, both in the body frame."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, m.body_iquat[i])
+    rot = rot.reshape(3, 3)
+    tensor = rot @ np.diag(m.body_inertia[i]) @ rot.T
+    return {"ipos": m.body_ipos[i].tolist(), "inertia": tensor.tolist()}
+
+
+def model_job(job):
+    keep_links = job.get("keep_links", False)
+    mujoco, m, d = load(job["model"], keep_links)
+    names, masses = body_masses(mujoco, m)
     configs = []
     for qpos in job["qpos"]:
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
         configs.append({n: {"xpos": d.xpos[i].tolist(), "xquat": d.xquat[i].tolist()}
                         for i, n in enumerate(names) if n})
-    masses = {n: float(m.body_mass[i]) for i, n in enumerate(names) if n}
-    return {"masses": masses, "configs": configs, "nq": m.nq, "nv": m.nv}
+    answer = {"masses": masses, "configs": configs, "nq": m.nq, "nv": m.nv,
+              "inertials": {n: inertial(mujoco, m, i) for i, n in enumerate(names) if n},
+              "joints": [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]}
+    if keep_links:
+        answer["default_masses"] = body_masses(mujoco, load(job["model"])[1])[1]
+    return answer
 
 
 def settle_job(job):
@@ -125,14 +155,16 @@ JOBS = {"gym": gym_job, "model": model_job, "settle": settle_job, "random": rand
         "replay": replay_job, "npz": npz_job}
 
 
-def main():
+def serve(jobs):
+    """Runs the job in the JSON file argv[1] with the function `jobs` names for its kind and
+    writes its answer as JSON to argv[2]."""
     job_path, out_path = sys.argv[1], sys.argv[2]
     with open(job_path) as f:
         job = json.load(f)
-    answer = JOBS[job["kind"]](job)
+    answer = jobs[job["kind"]](job)
     with open(out_path, "w") as f:
         json.dump(answer, f)
 
 
 if __name__ == "__main__":
-    main()
+    serve(JOBS)

@@ -1,5 +1,6 @@
 //! The Python side of the cross-check: a virtual environment the harness makes itself, and
-//! jobs handed to `mujoco_side.py` (MuJoCo) and `torch_dt.py` (PyTorch) as JSON files.
+//! jobs handed to `mujoco_side.py` (MuJoCo), `metaworld_side.py` (Meta-World) and
+//! `torch_dt.py` (PyTorch) as JSON files.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -63,6 +64,12 @@ pub fn python() -> &'static Path {
 /// Runs one `mujoco_side.py` job and returns its answer.
 pub fn job(name: &str, job: &Value) -> Value {
     script_job("mujoco_side.py", name, job)
+}
+
+/// Runs one `metaworld_side.py` job (Meta-World's envs and scripted policies) and returns its
+/// answer.
+pub fn metaworld_job(name: &str, job: &Value) -> Value {
+    script_job("metaworld_side.py", name, job)
 }
 
 /// Runs one `torch_dt.py` job (the DT parity check) and returns its answer.

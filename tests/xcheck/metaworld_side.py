@@ -1,0 +1,126 @@
+"""Meta-World side of mpdt's cross-check: runs one job described in a JSON file, writes a JSON answer.
+
+Usage: python metaworld_side.py JOB.json OUT.json
+
+Each job names a Meta-World v3 env ("env": reach-v3, push-v3 or pick-place-v3) and a list of
+tasks ("tasks": [obj x, y, z, goal x, y, z] each, mpdt's assets/ml1/tasks.toml). A task is set
+as Meta-World's own ML1 tasks are, through env.set_task with the 6-d rand_vec frozen, but with
+the goal visible (partially_observable False) because the scripted policies read it from
+obs[36:39]. Every episode runs Meta-World's scripted policy for the env.
+
+Jobs (the "kind" field):
+  rewards  -- "steps" steps per task; per episode what the reset recorded (init_tcp, the pads'
+              positions at reset, obj_init_pos, _target_pos, hand_init_pos), per step what the
+              v2 reward reads (tcp_center, obj = obs[4:7], the pads' xpos, init_left_pad and
+              init_right_pad as they read at that step, obs[3], the action) with Meta-World's
+              reward and success. init_left_pad / init_right_pad are get_body_com's return
+              values, views of MjData.xpos: they follow the pads, so the step's values are what
+              pick-place's caging reward actually reads, not the pads' positions at reset
+  experts  -- up to 500 steps per task, stopping at the first success: the 1-based step of the
+              first success, or null
+
+The Rust test (tests/xcheck/sawyer.rs) scores the same quantities with mpdt's reward functions
+and runs mpdt's experts on the same tasks.
+"""
+
+import pickle
+import warnings
+
+import numpy as np
+
+from mujoco_side import serve
+
+# The scripted policies' proportional gains exceed 1 on purpose (the env clips the action); their
+# warning about it would print once a step.
+warnings.filterwarnings("ignore", message="Constant\\(s\\) may be too high")
+
+
+def policy_for(env_name):
+    from metaworld import policies
+
+    return {
+        "reach-v3": policies.SawyerReachV3Policy,
+        "push-v3": policies.SawyerPushV3Policy,
+        "pick-place-v3": policies.SawyerPickPlaceV3Policy,
+    }[env_name]()
+
+
+def set_task(env, env_name, rand_vec):
+    """Freezes `rand_vec` as the env's task, with the goal in the observation."""
+    from metaworld.types import Task
+
+    rand_vec = np.asarray(rand_vec, dtype=np.float64)
+    # reset_model redraws the frozen vector while the object-goal xy distance is below 0.15,
+    # which with a frozen vector would never end.
+    if np.linalg.norm(rand_vec[:2] - rand_vec[3:5]) < 0.15:
+        raise ValueError(f"task {rand_vec.tolist()}: object-goal xy distance below 0.15")
+    data = {"env_cls": type(env), "rand_vec": rand_vec, "partially_observable": False}
+    env.set_task(Task(env_name=env_name, data=pickle.dumps(data)))
+
+
+def vec(x):
+    return np.asarray(x, dtype=np.float64).tolist()
+
+
+def run_episode(env, policy, steps, stop_at_success, record):
+    """One scripted episode of the env's current task: its first-success step and, if
+    `record`, what the rewards read."""
+    obs, _ = env.reset()
+    episode = {
+        "tcp_init": vec(env.init_tcp),
+        "pads_at_reset": [vec(env.init_left_pad), vec(env.init_right_pad)],
+        "obj_init": vec(env.obj_init_pos),
+        "target": vec(env._target_pos),
+        "hand_init": vec(env.hand_init_pos),
+        "steps": [],
+        "first_success": None,
+    }
+    for t in range(steps):
+        action = policy.get_action(obs)
+        obs, reward, _, _, info = env.step(action)
+        success = bool(info["success"])
+        if record:
+            episode["steps"].append({
+                "tcp": vec(env.tcp_center),
+                "obj": vec(obs[4:7]),
+                "pads": [vec(env.get_body_com("leftpad")), vec(env.get_body_com("rightpad"))],
+                "pads_init": [vec(env.init_left_pad), vec(env.init_right_pad)],
+                "opening": float(obs[3]),
+                "action": vec(action),
+                "reward": float(reward),
+                "success": success,
+            })
+        if success and episode["first_success"] is None:
+            episode["first_success"] = t + 1
+            if stop_at_success:
+                break
+    return episode
+
+
+def episodes(job, steps, stop_at_success, record):
+    """One episode per task of the job, on one env."""
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+    env = ALL_V3_ENVIRONMENTS[job["env"]]()
+    policy = policy_for(job["env"])
+    out = []
+    for task in job["tasks"]:
+        set_task(env, job["env"], task)
+        out.append(run_episode(env, policy, steps, stop_at_success, record))
+    env.close()
+    return out
+
+
+def rewards_job(job):
+    return {"episodes": episodes(job, job["steps"], False, True)}
+
+
+def experts_job(job):
+    return {"first_success": [e["first_success"] for e in episodes(job, 500, True, False)]}
+
+
+JOBS = {"rewards": rewards_job, "experts": experts_job}
+
+
+if __name__ == "__main__":
+    serve(JOBS)

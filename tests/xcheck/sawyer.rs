@@ -1,0 +1,447 @@
+//! The Sawyer rows: `assets/sawyer/sawyer.urdf` in MuJoCo's URDF import (check 1), mpdt's ML1
+//! rewards on Meta-World v3's own transitions (check 2), and the scripted experts on both
+//! simulators with the same task positions (check 4). The Meta-World side is
+//! `metaworld_side.py`.
+
+use data_gen::experts::metaworld::{MetaWorldExpert, ScriptedTask};
+use data_gen::policy::Policy;
+use physics_envs::robots::sawyer::{ARM_JOINTS, FINGER_JOINTS, SawyerModel};
+use physics_envs::tasks::metaworld_reward::CagingInput;
+use physics_envs::tasks::ml1::{Ml1, Ml1Kind, RewardInput};
+use physics_envs::{EnvOptions, Problem, Split};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::{Rotation, Vector};
+use serde_json::{Value, json};
+
+use crate::{Report, asset, floats, num, python};
+
+const URDF: &str = "assets/sawyer/sawyer.urdf";
+
+/// The three ML1 problems with Meta-World's env and mpdt's scripted policy for each.
+const PROBLEMS: [(Ml1Kind, &str, ScriptedTask); 3] = [
+    (Ml1Kind::Reach, "reach-v3", ScriptedTask::Reach),
+    (Ml1Kind::Push, "push-v3", ScriptedTask::Push),
+    (Ml1Kind::PickPlace, "pick-place-v3", ScriptedTask::PickPlace),
+];
+
+fn vector(v: &Value) -> Vector {
+    let f = floats(v);
+    Vector::new(f[0] as f32, f[1] as f32, f[2] as f32)
+}
+
+/// The largest coordinate difference between mpdt's `ours` and MuJoCo's `theirs`, m.
+fn position_error(ours: Vector, theirs: &[f64]) -> f64 {
+    (0..3)
+        .map(|k| (f64::from(ours[k]) - theirs[k]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A MuJoCo `xquat` (w, x, y, z).
+fn rotation(xquat: &Value) -> Rotation {
+    let q = floats(xquat);
+    Rotation::from_xyzw(q[1] as f32, q[2] as f32, q[3] as f32, q[0] as f32).normalize()
+}
+
+/// The angle of the rotation between mpdt's `ours` and MuJoCo's `xquat`, rad, in f64 and by
+/// atan2: the f32 `acos` of a dot product near 1 cannot resolve angles below ~1e-3.
+fn angle_error(ours: Rotation, xquat: &Value) -> f64 {
+    let [x, y, z, w] = ours.to_array().map(f64::from);
+    let n = (x * x + y * y + z * z + w * w).sqrt();
+    let [tw, tx, ty, tz] = floats(xquat)[..] else {
+        panic!("xquat has 4 components")
+    };
+    // The relative rotation conj(ours) · theirs, up to the norm of `ours`.
+    let rw = w * tw + x * tx + y * ty + z * tz;
+    let rv = [
+        w * tx - x * tw - y * tz + z * ty,
+        w * ty + x * tz - y * tw - z * tx,
+        w * tz - x * ty + y * tx - z * tw,
+    ];
+    let sin = rv.iter().map(|c| c * c).sum::<f64>().sqrt();
+    2.0 * (sin / n).atan2(rw.abs() / n)
+}
+
+/// Check 1: the link masses, centres of mass and inertia tensors of the URDF as rapier3d-urdf
+/// and MuJoCo load it, and the link frames, the hand and the two finger sites at the reset pose,
+/// at zero and at two random arm configurations.
+///
+/// MuJoCo's default URDF import fuses fixed-joint links into their parents and gives massless
+/// links the mass of their collision geoms (density 1000): that model has no `hand` or pad
+/// bodies and heavier `right_l6` and claws. The asserted rows therefore use the same file
+/// imported with fusestatic off and inertia from the file only (compiler options set through
+/// MjSpec, the asset unchanged); the default import's differing masses are reported beside them.
+pub fn check_model(report: &mut Report, model: &SawyerModel) {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut configs = vec![model.params().arm.reset_qpos, [0.0; 7]];
+    configs.extend((0..2).map(|_| std::array::from_fn(|_| rng.random_range(-1.5..1.5))));
+    // MuJoCo's qpos: the arm hinges, then the fingers at zero as in mpdt's nominal build.
+    let qpos: Vec<Vec<f32>> = configs
+        .iter()
+        .map(|q| q.iter().copied().chain([0.0; 2]).collect())
+        .collect();
+    let answer = python::job(
+        "sawyer-model",
+        &json!({"kind": "model", "model": asset(URDF), "qpos": qpos, "keep_links": true}),
+    );
+    let joints: Vec<&str> = answer["joints"]
+        .as_array()
+        .expect("joint names")
+        .iter()
+        .map(|j| j.as_str().expect("joint name"))
+        .collect();
+    assert_eq!(
+        joints,
+        [ARM_JOINTS.as_slice(), FINGER_JOINTS.as_slice()].concat(),
+        "MuJoCo's joint order differs from the qpos handed to it"
+    );
+    let offset = Vector::from_array(model.params().gripper.site_offset);
+    let (mut mass_err, mut com_err, mut inertia_err) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut frame_err, mut angle_err, mut site_err) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut total, mut links) = ((0.0f64, 0.0f64), 0);
+    let mut fused = (Vec::new(), Vec::new());
+    for (c, q) in configs.iter().enumerate() {
+        let mut scene = model.build_nominal();
+        scene.set_arm_qpos(q);
+        let theirs = &answer["configs"][c];
+        for (name, mprops, pose) in scene.links() {
+            let body = &theirs[&name];
+            frame_err = frame_err.max(position_error(pose.translation, &floats(&body["xpos"])));
+            angle_err = angle_err.max(angle_error(pose.rotation, &body["xquat"]));
+            if c > 0 {
+                continue;
+            }
+            let (ours, m) = (
+                f64::from(mprops.mass()),
+                answer["masses"][&name].as_f64().expect("mass"),
+            );
+            mass_err = mass_err.max(if m > 0.0 { (ours - m).abs() / m } else { ours });
+            total = (total.0 + ours, total.1 + m);
+            links += 1;
+            if let Some(default) = answer["default_masses"][&name].as_f64()
+                && (default - ours).abs() > 1e-3 * default
+            {
+                fused.0.push(format!("{name} {}", num(ours)));
+                fused.1.push(num(default));
+            }
+            let inertial = &answer["inertials"][&name];
+            // A massless link has no centre of mass (MuJoCo puts it at the body's offset).
+            if m > 0.0 {
+                com_err = com_err.max(position_error(mprops.local_com, &floats(&inertial["ipos"])));
+            }
+            let tensor = mprops.reconstruct_inertia_matrix();
+            let reference: Vec<Vec<f64>> = inertial["inertia"]
+                .as_array()
+                .expect("3x3")
+                .iter()
+                .map(floats)
+                .collect();
+            let largest = reference
+                .iter()
+                .flatten()
+                .fold(0.0f64, |a, &b| a.max(b.abs()));
+            for (i, row) in reference.iter().enumerate() {
+                for (j, &r) in row.iter().enumerate() {
+                    let d = (f64::from(tensor.col(j)[i]) - r).abs();
+                    inertia_err = inertia_err.max(if largest > 0.0 { d / largest } else { d });
+                }
+            }
+        }
+        let hand = &theirs["hand"];
+        site_err = site_err.max(position_error(
+            scene.hand_position(),
+            &floats(&hand["xpos"]),
+        ));
+        for (site, claw) in scene.finger_sites().iter().zip(["rightclaw", "leftclaw"]) {
+            let body = &theirs[claw];
+            let p = vector(&body["xpos"]) + rotation(&body["xquat"]) * offset;
+            site_err = site_err.max(position_error(*site, &p.to_array().map(f64::from)));
+        }
+    }
+    report.within(
+        "1 model",
+        format!("sawyer (URDF, {links} links): total mass, kg"),
+        total.0,
+        total.1,
+        1e-3 * total.1,
+    );
+    report.within(
+        "1 model",
+        "sawyer: max relative link-mass error (absolute for massless links)".into(),
+        mass_err,
+        0.0,
+        1e-3,
+    );
+    report.within(
+        "1 model",
+        "sawyer: max centre-of-mass error in the link frame (links with mass), m".into(),
+        com_err,
+        0.0,
+        1e-4,
+    );
+    report.within(
+        "1 model",
+        "sawyer: max inertia-tensor element error / the link's largest element".into(),
+        inertia_err,
+        0.0,
+        1e-3,
+    );
+    report.within(
+        "1 model",
+        format!(
+            "sawyer: max link-frame position error over {} arm configurations (reset pose, zero, 2 random), m",
+            configs.len()
+        ),
+        frame_err,
+        0.0,
+        1e-4,
+    );
+    report.within(
+        "1 model",
+        "sawyer: max link-frame orientation error over the same configurations, rad".into(),
+        angle_err,
+        0.0,
+        1e-4,
+    );
+    report.within(
+        "1 model",
+        "sawyer: max hand / finger-site position error over the same configurations, m".into(),
+        site_err,
+        0.0,
+        1e-4,
+    );
+    report.side_by_side(
+        "1 model",
+        "sawyer: MuJoCo's default URDF import (fixed links fused into their parents, mass from collision geoms), bodies whose mass differs from mpdt's link of that name, kg".into(),
+        fused.0.join(", "),
+        fused.1.join(", "),
+    );
+}
+
+/// What mpdt's reward reads at one recorded step, flat: grip, opening, then the object, the
+/// object at reset, the tool centre, the tool centre at reset, the left and right pad, the left
+/// and right pad "at reset" (read from `pads_init`), the target and hand_init.
+fn flat_inputs(episode: &Value, step: &Value, pads_init: &Value) -> Vec<f32> {
+    let mut x = vec![
+        floats(&step["action"])[3] as f32,
+        step["opening"].as_f64().expect("opening") as f32,
+    ];
+    for v in [
+        &step["obj"],
+        &episode["obj_init"],
+        &step["tcp"],
+        &episode["tcp_init"],
+        &step["pads"][0],
+        &step["pads"][1],
+        &pads_init[0],
+        &pads_init[1],
+        &episode["target"],
+        &episode["hand_init"],
+    ] {
+        x.extend(floats(v).iter().map(|&c| c as f32));
+    }
+    x
+}
+
+/// The [`RewardInput`] of a [`flat_inputs`] vector.
+fn reward_input(x: &[f32]) -> RewardInput {
+    let v = |i: usize| Vector::new(x[2 + 3 * i], x[3 + 3 * i], x[4 + 3 * i]);
+    RewardInput {
+        caging: CagingInput {
+            grip: x[0],
+            obj: v(0),
+            obj_init: v(1),
+            tcp: v(2),
+            tcp_init: v(3),
+            pads: [v(4), v(5)],
+            pads_init: [v(6), v(7)],
+        },
+        opening: x[1],
+        target: v(8),
+        hand_init: v(9),
+    }
+}
+
+/// How far rounding the inputs to f32 can move mpdt's reward at `x`: the sum over the inputs of
+/// the reward's change when that input moves by one f32 ulp (twice the rounding error). Large
+/// where a small caging margin makes the reward steep, and where an input sits on a threshold.
+fn rounding_sensitivity(kind: Ml1Kind, x: &[f32]) -> f64 {
+    let reward = |x: &[f32]| f64::from(kind.evaluate(&reward_input(x)).reward);
+    let r = reward(x);
+    (0..x.len())
+        .map(|k| {
+            let mut y = x.to_vec();
+            y[k] = y[k].next_up();
+            (reward(&y) - r).abs()
+        })
+        .sum()
+}
+
+/// Meta-World's rand_vec of an mpdt task: the object position, then the goal.
+fn rand_vec(problem: &Ml1, task: usize) -> Vec<f32> {
+    let env = problem.task_env(task).expect("task exists");
+    [env.object_init().to_array(), env.target().to_array()].concat()
+}
+
+/// Check 2: mpdt's reward functions on Meta-World v3's transitions. Meta-World's env (reach-v3,
+/// push-v3, pick-place-v3, `reward_function_version` v2) is given mpdt's test-task positions and
+/// run for 500 steps with its scripted policy; every step's reward inputs (tool centre, object,
+/// pads, obs[3], action, and init_tcp, init pads, obj_init, target) are scored with
+/// [`Ml1Kind::evaluate`] in f32 and compared with Meta-World's float64 reward and success.
+///
+/// Each step is asserted within 1e-5 plus what rounding its inputs to f32 can move the reward
+/// ([`rounding_sensitivity`]); the rows say on how many steps that allowance exceeds 1e-5.
+/// Pick-place's caging reward reads init_left_pad / init_right_pad, which in Meta-World alias
+/// the pads' live positions: the asserted rows score what Meta-World reads, and a reported row
+/// scores the pads' positions at reset, which is what mpdt's env passes.
+pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
+    const TOL: f64 = 1e-5;
+    for (problem, (kind, env_name, _)) in problems.iter().zip(PROBLEMS) {
+        let tasks: Vec<usize> = problem
+            .spec()
+            .tasks
+            .iter()
+            .filter(|t| t.split == Split::Test)
+            .map(|t| t.index)
+            .collect();
+        let answer = python::metaworld_job(
+            &format!("{env_name}-rewards"),
+            &json!({"kind": "rewards", "env": env_name, "steps": 500,
+                    "tasks": tasks.iter().map(|&t| rand_vec(problem, t)).collect::<Vec<_>>()}),
+        );
+        let (mut worst, mut worst_at_reset, mut within) = (0.0f64, 0.0f64, true);
+        let (mut steps, mut capped, mut flips, mut loose, mut loosest) = (0, 0, 0u32, 0, 0.0f64);
+        for episode in answer["episodes"].as_array().expect("episodes") {
+            for step in episode["steps"].as_array().expect("steps") {
+                let theirs = step["reward"].as_f64().expect("reward");
+                let x = flat_inputs(episode, step, &step["pads_init"]);
+                let ours = kind.evaluate(&reward_input(&x));
+                let d = (f64::from(ours.reward) - theirs).abs();
+                let allowance = rounding_sensitivity(kind, &x);
+                worst = worst.max(d);
+                within &= d <= TOL + allowance;
+                if allowance > TOL {
+                    loose += 1;
+                    loosest = loosest.max(allowance);
+                }
+                let at_reset = flat_inputs(episode, step, &episode["pads_at_reset"]);
+                let r = f64::from(kind.evaluate(&reward_input(&at_reset)).reward);
+                worst_at_reset = worst_at_reset.max((r - theirs).abs());
+                steps += 1;
+                capped += usize::from(theirs == 10.0);
+                flips += u32::from(ours.success != step["success"].as_bool().expect("success"));
+            }
+        }
+        report.asserted(
+            "2 reward",
+            format!(
+                "{} (test tasks {tasks:?}): max |Δreward| over {steps} steps of Meta-World's scripted policy on {env_name} ({capped} at reward 10); per step within 1e-5 + the f32 input-rounding allowance, which exceeds 1e-5 on {loose} steps (largest {})",
+                kind.id(),
+                num(loosest)
+            ),
+            num(worst),
+            num(0.0),
+            format!("±{} + f32 rounding", num(TOL)),
+            within,
+        );
+        report.within(
+            "2 reward",
+            format!("{}: steps whose success flag differs", kind.id()),
+            f64::from(flips),
+            0.0,
+            0.0,
+        );
+        // Only pick-place's reward reads the initial pads.
+        if kind == Ml1Kind::PickPlace {
+            report.side_by_side(
+                "2 reward",
+                format!(
+                    "{}: max |Δreward| with the pads' positions at reset as init pads (mpdt's env; Meta-World's init pads follow the live pads)",
+                    kind.id()
+                ),
+                num(worst_at_reset),
+                num(0.0),
+            );
+        }
+    }
+}
+
+/// The 1-based step of the first success of mpdt's scripted expert on `task`, if any within
+/// the episode.
+fn first_success(problem: &Ml1, task: usize, expert: ScriptedTask) -> Option<usize> {
+    let mut env = problem
+        .make_env(task, EnvOptions::default())
+        .expect("task exists");
+    let mut policy = MetaWorldExpert::new(expert);
+    let mut obs = env.reset(0);
+    for t in 1..=problem.spec().episode_len {
+        let step = env.step(&policy.act(&obs, &env.privileged())).unwrap();
+        if step.success {
+            return Some(t);
+        }
+        if step.done() {
+            break;
+        }
+        obs = step.obs;
+    }
+    None
+}
+
+/// "median (min–max)" of the first-success steps (one per task, `None` if unsolved), and the
+/// unsolved tasks if any.
+fn steps_summary(firsts: &[Option<usize>]) -> String {
+    let mut s: Vec<usize> = firsts.iter().flatten().copied().collect();
+    s.sort_unstable();
+    let unsolved: Vec<usize> = (0..firsts.len()).filter(|&t| firsts[t].is_none()).collect();
+    let mut out = match (s.first(), s.last()) {
+        (Some(lo), Some(hi)) => format!("{} ({lo}–{hi})", s[s.len() / 2]),
+        _ => "none".into(),
+    };
+    if !unsolved.is_empty() {
+        out += &format!("; unsolved: tasks {unsolved:?}");
+    }
+    out
+}
+
+/// Check 4: Meta-World's scripted policies on Meta-World's env and mpdt's on rapier, on the
+/// same 50 object/goal positions per problem (goal visible to both policies): the tasks solved
+/// (success at any step within 500) and the first-success steps.
+pub fn check_experts(report: &mut Report, problems: &[Ml1]) {
+    for (problem, (kind, env_name, expert)) in problems.iter().zip(PROBLEMS) {
+        let n = problem.spec().tasks.len();
+        let ours: Vec<Option<usize>> = (0..n).map(|t| first_success(problem, t, expert)).collect();
+        let answer = python::metaworld_job(
+            &format!("{env_name}-experts"),
+            &json!({"kind": "experts", "env": env_name,
+                    "tasks": (0..n).map(|t| rand_vec(problem, t)).collect::<Vec<_>>()}),
+        );
+        let theirs: Vec<Option<usize>> = answer["first_success"]
+            .as_array()
+            .expect("first-success steps")
+            .iter()
+            .map(|v| v.as_u64().map(|s| s as usize))
+            .collect();
+        let solved = |f: &[Option<usize>]| f.iter().flatten().count();
+        let min = (95 * n).div_ceil(100);
+        report.asserted(
+            "4 experts",
+            format!(
+                "{}: tasks the scripted expert solves (success at any step within 500), of {n}; mpdt on rapier, Meta-World's policy on {env_name}",
+                kind.id()
+            ),
+            solved(&ours).to_string(),
+            solved(&theirs).to_string(),
+            format!("mpdt ≥ {min}"),
+            solved(&ours) >= min,
+        );
+        report.side_by_side(
+            "4 experts",
+            format!(
+                "{}: first-success step (1-based), median (min–max)",
+                kind.id()
+            ),
+            steps_summary(&ours),
+            steps_summary(&theirs),
+        );
+    }
+}

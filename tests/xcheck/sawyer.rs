@@ -292,8 +292,8 @@ fn rand_vec(problem: &Ml1, task: usize) -> Vec<f32> {
 /// Each step is asserted within 1e-5 plus what rounding its inputs to f32 can move the reward
 /// ([`rounding_sensitivity`]); the rows say on how many steps that allowance exceeds 1e-5.
 /// Pick-place's caging reward reads init_left_pad / init_right_pad, which in Meta-World alias
-/// the pads' live positions: the asserted rows score what Meta-World reads, and a reported row
-/// scores the pads' positions at reset, which is what mpdt's env passes.
+/// the pads' live positions; mpdt's env reproduces that, and a reported row scores the pads'
+/// positions at reset instead (the reading the facts sheet suggests) to show what it would change.
 pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
     const TOL: f64 = 1e-5;
     for (problem, (kind, env_name, _)) in problems.iter().zip(PROBLEMS) {
@@ -356,7 +356,7 @@ pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
             report.side_by_side(
                 "2 reward",
                 format!(
-                    "{}: max |Δreward| with the pads' positions at reset as init pads (mpdt's env; Meta-World's init pads follow the live pads)",
+                    "{}: max |Δreward| if the init pads were the pads' positions at reset (Meta-World's and mpdt's init pads follow the live pads)",
                     kind.id()
                 ),
                 num(worst_at_reset),

@@ -49,7 +49,8 @@ pub struct CagingInput {
     pub tcp_init: Vector,
     /// Left and right pad positions now.
     pub pads: [Vector; 2],
-    /// Left and right pad positions at reset.
+    /// Left and right pad positions the caging margins are measured from (Meta-World reads
+    /// its init pads as live views, so its envs pass the current pads here).
     pub pads_init: [Vector; 2],
 }
 

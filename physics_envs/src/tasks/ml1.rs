@@ -324,12 +324,13 @@ impl Problem for Ml1 {
     }
 }
 
-/// What the rewards remember from the reset (`init_tcp`, `init_left_pad`, `init_right_pad`).
+/// What the rewards remember from the reset (`init_tcp`). Meta-World's `init_left_pad` /
+/// `init_right_pad` are views of MuJoCo's live body positions, so its pick-place reward reads
+/// the current pads as the "initial" ones (measured by the cross-check, docs/xcheck.md); mpdt
+/// passes the current pads too, to score as Meta-World does.
 #[derive(Debug, Clone, Copy)]
 struct InitState {
     tcp: Vector,
-    /// Left, right.
-    pads: [Vector; 2],
 }
 
 /// An ML1 environment for one task.
@@ -406,7 +407,7 @@ impl Ml1Env {
                 tcp: scene.tcp_center(),
                 tcp_init: init.tcp,
                 pads: Self::left_right_pads(scene),
-                pads_init: init.pads,
+                pads_init: Self::left_right_pads(scene),
             },
             opening: scene.gripper_opening(),
             target: self.target,
@@ -430,7 +431,6 @@ impl Env for Ml1Env {
         let scene = self.model.build(self.obj_init.to_array());
         self.init = Some(InitState {
             tcp: scene.tcp_center(),
-            pads: Self::left_right_pads(&scene),
         });
         self.frame = Self::current_frame(&scene);
         self.scene = Some(scene);

@@ -353,7 +353,7 @@ impl SawyerModel {
         let (hand, claws, pads) = (
             link("hand"),
             [link("rightclaw"), link("leftclaw")],
-            link_pair(&link, "rightpad", "leftpad"),
+            [link("rightpad"), link("leftpad")],
         );
         for &pad in &pads {
             for &c in world.bodies[pad].colliders().to_vec().iter() {
@@ -520,10 +520,6 @@ fn puck_collider(pk: &PuckParams) -> ColliderBuilder {
     ColliderBuilder::convex_hull(&points).expect("a prism is a valid convex hull")
 }
 
-fn link_pair(link: &impl Fn(&str) -> RigidBodyHandle, a: &str, b: &str) -> [RigidBodyHandle; 2] {
-    [link(a), link(b)]
-}
-
 /// The multibody's generalised coordinates in DoF order: each link's free axes, in axis order.
 fn coords_of(mb: &Multibody) -> Vec<f32> {
     let mut out = vec![0.0; mb.ndofs()];
@@ -637,11 +633,6 @@ impl SawyerScene {
     /// The `hand` body's position (Meta-World's `hand` xpos, obs[0:3]).
     pub fn hand_position(&self) -> Vector {
         self.pose(self.hand).translation
-    }
-
-    /// The `hand` body's pose.
-    pub fn hand_pose(&self) -> Pose {
-        self.pose(self.hand)
     }
 
     /// `rightEndEffector` and `leftEndEffector`.

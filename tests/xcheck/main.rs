@@ -556,20 +556,27 @@ fn worst_tensor(norms: &Value) -> (f64, String) {
 /// (float64) on the same checkpoint and batch, dropout off: relative loss difference and the
 /// largest per-tensor relative gradient difference, to 1e-4 for f32 and 1e-10 for f64.
 /// Paper-size model (H 128, 3 layers, 1 head, K 20, S 20, A 6), 16 rows of which 4 are
-/// left-padded (their trajectory prompts too).
+/// left-padded (their trajectory prompts too); Task-Learned-DT also with 4 heads.
 fn check_dt_parity(report: &mut Report) {
     let dir = python::cache_dir().join("dt");
     std::fs::create_dir_all(&dir).unwrap();
-    for kind in [
-        PromptKind::Dt,
-        PromptKind::TaskLearnedDt { tokens: 5 },
-        PromptKind::TrajectoryDt {
-            episodes: 1,
-            steps: 5,
-        },
+    for (kind, heads) in [
+        (PromptKind::Dt, 1),
+        (PromptKind::TaskLearnedDt { tokens: 5 }, 1),
+        (
+            PromptKind::TrajectoryDt {
+                episodes: 1,
+                steps: 5,
+            },
+            1,
+        ),
+        (PromptKind::TaskLearnedDt { tokens: 5 }, 4),
     ] {
-        let name = kind.method();
-        let cfg = ModelConfig::new(20, 6, 1).prompt(kind);
+        let name = match heads {
+            1 => kind.method().to_string(),
+            h => format!("{}-{h}heads", kind.method()),
+        };
+        let cfg = ModelConfig::new(20, 6, 1).prompt(kind).heads(heads);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).unwrap();
         let batch = synthetic_batch(&cfg, 16, 4, &mut rng);

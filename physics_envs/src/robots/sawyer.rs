@@ -520,19 +520,29 @@ fn puck_collider(pk: &PuckParams) -> ColliderBuilder {
     ColliderBuilder::convex_hull(&points).expect("a prism is a valid convex hull")
 }
 
-/// The multibody's generalised coordinates in DoF order: each link's free axes, in axis order.
+/// The coordinates of a joint's free axes, in axis order.
+fn free_coords(joint: &MultibodyJoint) -> impl Iterator<Item = f32> + '_ {
+    (0..SPATIAL_DIM)
+        .filter(|&axis| {
+            !joint
+                .data
+                .locked_axes
+                .contains(JointAxesMask::from_bits_truncate(1 << axis))
+        })
+        .map(|axis| joint.coords()[axis])
+}
+
+/// The coordinate of a one-DoF link's joint (a hinge angle or a slide position).
+fn free_coord(mb: &Multibody, link: usize) -> f32 {
+    let joint = mb.link(link).expect("robot link").joint();
+    free_coords(joint).next().expect("a one-DoF joint")
+}
+
+/// The multibody's generalised coordinates in DoF order.
 fn coords_of(mb: &Multibody) -> Vec<f32> {
     let mut out = vec![0.0; mb.ndofs()];
     for l in mb.links() {
-        let j = l.joint();
-        let free = (0..SPATIAL_DIM)
-            .filter(|&axis| {
-                !j.data
-                    .locked_axes
-                    .contains(JointAxesMask::from_bits_truncate(1 << axis))
-            })
-            .map(|axis| j.coords()[axis]);
-        for (k, c) in free.enumerate() {
+        for (k, c) in free_coords(l.joint()).enumerate() {
             out[l.assembly_id() + k] = c;
         }
     }
@@ -588,8 +598,8 @@ impl SawyerScene {
 
     /// The seven arm angles (rad).
     pub fn arm_qpos(&self) -> [f32; 7] {
-        let c = coords_of(self.world.robot(self.multibody));
-        self.arm.map(|(_, dof)| c[dof])
+        let mb = self.world.robot(self.multibody);
+        self.arm.map(|(link, _)| free_coord(mb, link))
     }
 
     /// Places the arm at `q` (rad), at rest, keeping the fingers where they are.
@@ -604,8 +614,8 @@ impl SawyerScene {
 
     /// The finger slide positions (m): right, left.
     pub fn finger_qpos(&self) -> [f32; 2] {
-        let c = coords_of(self.world.robot(self.multibody));
-        self.fingers.map(|(_, dof)| c[dof])
+        let mb = self.world.robot(self.multibody);
+        self.fingers.map(|(link, _)| free_coord(mb, link))
     }
 
     /// The world pose of a rigid body of the scene.

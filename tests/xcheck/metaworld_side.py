@@ -18,6 +18,9 @@ Jobs (the "kind" field):
               pick-place's caging reward actually reads, not the pads' positions at reset
   experts  -- up to 500 steps per task, stopping at the first success: the 1-based step of the
               first success, or null
+  actions  -- open-loop action sequences ("sequences") on the first task, each from a fresh
+              reset: obs[0:7] at reset, then per step obs[0:7] (hand xpos, obs[3], the object)
+              and the mocap position (data.mocap_pos)
 
 The Rust test (tests/xcheck/sawyer.rs) scores the same quantities with mpdt's reward functions
 and runs mpdt's experts on the same tasks.
@@ -119,7 +122,24 @@ def experts_job(job):
     return {"first_success": [e["first_success"] for e in episodes(job, 500, True, False)]}
 
 
-JOBS = {"rewards": rewards_job, "experts": experts_job}
+def actions_job(job):
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+    env = ALL_V3_ENVIRONMENTS[job["env"]]()
+    set_task(env, job["env"], job["tasks"][0])
+    out = []
+    for sequence in job["sequences"]:
+        obs, _ = env.reset()
+        reset, steps = vec(obs[:7]), []
+        for action in sequence:
+            obs, *_ = env.step(np.asarray(action, dtype=np.float64))
+            steps.append({"obs": vec(obs[:7]), "mocap": vec(env.data.mocap_pos[0])})
+        out.append({"reset": reset, "steps": steps})
+    env.close()
+    return {"sequences": out}
+
+
+JOBS = {"rewards": rewards_job, "experts": experts_job, "actions": actions_job}
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 //! The Sawyer rows: `assets/sawyer/sawyer.urdf` in MuJoCo's URDF import (check 1), mpdt's ML1
-//! rewards on Meta-World v3's own transitions (check 2), and the scripted experts on both
-//! simulators with the same task positions (check 4). The Meta-World side is
+//! rewards on Meta-World v3's own transitions (check 2), open-loop action sequences on mpdt's
+//! reach env and reach-v3 (check 3), and the scripted experts on both simulators with the same
+//! task positions (check 4). The Meta-World side is
 //! `metaworld_side.py`.
 
 use data_gen::experts::metaworld::{MetaWorldExpert, ScriptedTask};
@@ -8,13 +9,13 @@ use data_gen::policy::Policy;
 use physics_envs::robots::sawyer::{ARM_JOINTS, FINGER_JOINTS, SawyerModel};
 use physics_envs::tasks::metaworld_reward::CagingInput;
 use physics_envs::tasks::ml1::{Ml1, Ml1Kind, RewardInput};
-use physics_envs::{EnvOptions, Problem, Split};
+use physics_envs::{Env, EnvOptions, Problem, Split};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::{Rotation, Vector};
 use serde_json::{Value, json};
 
-use crate::{Report, asset, floats, num, python};
+use crate::{Report, asset, floats, num, python, random_action};
 
 const URDF: &str = "assets/sawyer/sawyer.urdf";
 
@@ -444,4 +445,170 @@ pub fn check_experts(report: &mut Report, problems: &[Ml1]) {
             steps_summary(&theirs),
         );
     }
+}
+
+/// What one open-loop action sequence records from a fresh reset: obs[0:7] at reset, then per
+/// step obs[0:7] (hand, opening, object) and the mocap position.
+struct Rollout {
+    reset: Vec<f64>,
+    obs: Vec<Vec<f64>>,
+    mocap: Vec<Vec<f64>>,
+}
+
+impl Rollout {
+    /// mpdt's rollout of `actions` on `problem`'s `task`.
+    fn ours(problem: &Ml1, task: usize, actions: &[Vec<f32>]) -> Self {
+        let mut env = problem.task_env(task).expect("task exists");
+        let head = |obs: &[f32]| obs[..7].iter().map(|&x| f64::from(x)).collect::<Vec<_>>();
+        let reset = head(&env.reset(0));
+        let (mut obs, mut mocap) = (Vec::new(), Vec::new());
+        for a in actions {
+            obs.push(head(&env.step(a).expect("valid action").obs));
+            let m = env.scene().mocap_position();
+            mocap.push(vec![f64::from(m.x), f64::from(m.y), f64::from(m.z)]);
+        }
+        Self { reset, obs, mocap }
+    }
+
+    /// Meta-World's rollout, one element of an `actions` job's answer.
+    fn theirs(answer: &Value) -> Self {
+        let steps = answer["steps"].as_array().expect("steps");
+        Self {
+            reset: floats(&answer["reset"]),
+            obs: steps.iter().map(|s| floats(&s["obs"])).collect(),
+            mocap: steps.iter().map(|s| floats(&s["mocap"])).collect(),
+        }
+    }
+
+    /// The hand's offset from the mocap after `t` steps, m.
+    fn lag(&self, t: usize) -> [f64; 3] {
+        std::array::from_fn(|k| self.obs[t - 1][k] - self.mocap[t - 1][k])
+    }
+}
+
+/// The largest coordinate difference of obs[range] between two rollouts after `t` steps (at
+/// reset for `t` = 0), m.
+fn obs_error(ours: &Rollout, theirs: &Rollout, t: usize, range: std::ops::Range<usize>) -> f64 {
+    let at = |r: &Rollout| {
+        if t == 0 {
+            r.reset[range.clone()].to_vec()
+        } else {
+            r.obs[t - 1][range.clone()].to_vec()
+        }
+    };
+    at(ours)
+        .iter()
+        .zip(at(theirs))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Check 3 for the Sawyer: mpdt's reach env on rapier and Meta-World's reach-v3 on MuJoCo with
+/// the same task, from reset, under the same open-loop action sequences: a constant close
+/// command (the gripper opening obs[3]), a constant +x push with the gripper open (the hand's
+/// lag behind the mocap weld), and 100 uniform random actions (the hand and the puck).
+pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
+    const TASK: usize = 0;
+    const CLOSE_STEPS: [usize; 6] = [1, 2, 3, 5, 10, 15];
+    const LAG_STEPS: usize = 40;
+    const REPLAY_STEPS: [usize; 4] = [1, 5, 20, 100];
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let sequences: [Vec<Vec<f32>>; 3] = [
+        vec![vec![0.0, 0.0, 0.0, 1.0]; CLOSE_STEPS[5]],
+        vec![vec![1.0, 0.0, 0.0, -1.0]; LAG_STEPS],
+        (0..REPLAY_STEPS[3])
+            .map(|_| random_action(&mut rng, 4))
+            .collect(),
+    ];
+    let answer = python::metaworld_job(
+        "reach-v3-actions",
+        &json!({"kind": "actions", "env": PROBLEMS[0].1, "tasks": [rand_vec(reach, TASK)],
+                "sequences": sequences}),
+    );
+    let [close, lag, replay] = std::array::from_fn(|i| {
+        (
+            Rollout::ours(reach, TASK, &sequences[i]),
+            Rollout::theirs(&answer["sequences"][i]),
+        )
+    });
+
+    let hand = |r: &Rollout| {
+        r.reset[..3]
+            .iter()
+            .map(|&x| num(x))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    report.side_by_side(
+        "3 dynamics",
+        format!(
+            "sawyer (reach task {TASK}): hand position obs[0:3] right after reset, m (max coordinate difference {})",
+            num(obs_error(&close.0, &close.1, 0, 0..3))
+        ),
+        hand(&close.0),
+        hand(&close.1),
+    );
+
+    // obs[3] is ‖right − left‖ / 0.1 of the finger sites (mpdt) or the claw bodies (Meta-World):
+    // the sites sit at the same offset in both claws' frames, which share the hand's orientation
+    // (prismatic joints, no rotation), so both read the same distance. 0.03 is 3 mm of finger
+    // separation.
+    const OPENING_TOL: f64 = 0.03;
+    for t in CLOSE_STEPS {
+        report.within(
+            "3 dynamics",
+            format!(
+                "sawyer: gripper opening obs[3] after {t} steps of action [0, 0, 0, 1] from reset"
+            ),
+            close.0.obs[t - 1][3],
+            close.1.obs[t - 1][3],
+            OPENING_TOL,
+        );
+    }
+
+    let lag_row = |r: &Rollout| {
+        let [x, y, z] = r.lag(LAG_STEPS);
+        format!("{} / {} / {}", num(x), num(y.abs()), num(z.abs()))
+    };
+    report.side_by_side(
+        "3 dynamics",
+        format!("sawyer: hand − mocap after {LAG_STEPS} steps of action [1, 0, 0, −1] from reset: x / |y| / |z|, m"),
+        lag_row(&lag.0),
+        lag_row(&lag.1),
+    );
+
+    let errors: Vec<String> = REPLAY_STEPS
+        .iter()
+        .map(|&t| num(obs_error(&replay.0, &replay.1, t, 0..3)))
+        .collect();
+    report.side_by_side(
+        "3 dynamics",
+        format!(
+            "sawyer: open-loop replay of {} uniform random actions from reset, max hand-coordinate difference after {} steps, m",
+            REPLAY_STEPS[3],
+            REPLAY_STEPS.map(|t| t.to_string()).join(" / ")
+        ),
+        errors.join(" / "),
+        "(reference)".into(),
+    );
+    report.side_by_side(
+        "3 dynamics",
+        format!(
+            "sawyer: the same replay, max puck-coordinate difference after {} steps, m (puck moved {} in mpdt, {} in Meta-World)",
+            REPLAY_STEPS[3],
+            num(displacement(&replay.0)),
+            num(displacement(&replay.1))
+        ),
+        num(obs_error(&replay.0, &replay.1, REPLAY_STEPS[3], 4..7)),
+        "(reference)".into(),
+    );
+}
+
+/// How far the puck (obs[4:7]) ended from where the reset put it, m.
+fn displacement(r: &Rollout) -> f64 {
+    let last = r.obs.last().expect("at least one step");
+    (4..7)
+        .map(|k| (last[k] - r.reset[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }

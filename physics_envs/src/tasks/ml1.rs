@@ -308,7 +308,7 @@ impl Ml1 {
             obj_init: Vector::from_array(self.objects[task]),
             target: Vector::from_array(self.goals[task]),
             scene: None,
-            init: None,
+            tcp_init: None,
             frame: [0.0; FRAME],
         })
     }
@@ -324,15 +324,6 @@ impl Problem for Ml1 {
     }
 }
 
-/// What the rewards remember from the reset (`init_tcp`). Meta-World's `init_left_pad` /
-/// `init_right_pad` are views of MuJoCo's live body positions, so its pick-place reward reads
-/// the current pads as the "initial" ones (measured by the cross-check, docs/xcheck.md); mpdt
-/// passes the current pads too, to score as Meta-World does.
-#[derive(Debug, Clone, Copy)]
-struct InitState {
-    tcp: Vector,
-}
-
 /// An ML1 environment for one task.
 pub struct Ml1Env {
     kind: Ml1Kind,
@@ -340,7 +331,8 @@ pub struct Ml1Env {
     obj_init: Vector,
     target: Vector,
     scene: Option<SawyerScene>,
-    init: Option<InitState>,
+    /// The tool centre at reset (`init_tcp`), the one state the rewards remember.
+    tcp_init: Option<Vector>,
     frame: [f32; FRAME],
 }
 
@@ -398,16 +390,20 @@ impl Ml1Env {
     /// The v2 reward and success of the state the scene is in after action `action`.
     fn evaluate(&self, action: &[f32]) -> Outcome {
         let scene = self.scene();
-        let init = self.init.expect("reset before evaluating");
+        let tcp_init = self.tcp_init.expect("reset before evaluating");
+        // Meta-World's `init_left_pad` / `init_right_pad` are views of MuJoCo's live body
+        // positions, so its pick-place reward reads the current pads as the "initial" ones
+        // (measured by the cross-check, docs/xcheck.md); mpdt passes them the same way.
+        let pads = Self::left_right_pads(scene);
         self.kind.evaluate(&RewardInput {
             caging: CagingInput {
                 grip: action[3],
                 obj: scene.puck_pose().translation,
                 obj_init: self.obj_init,
                 tcp: scene.tcp_center(),
-                tcp_init: init.tcp,
-                pads: Self::left_right_pads(scene),
-                pads_init: Self::left_right_pads(scene),
+                tcp_init,
+                pads,
+                pads_init: pads,
             },
             opening: scene.gripper_opening(),
             target: self.target,
@@ -429,9 +425,7 @@ impl Env for Ml1Env {
     /// state and `seed` changes nothing.
     fn reset(&mut self, _seed: u64) -> Vec<f32> {
         let scene = self.model.build(self.obj_init.to_array());
-        self.init = Some(InitState {
-            tcp: scene.tcp_center(),
-        });
+        self.tcp_init = Some(scene.tcp_center());
         self.frame = Self::current_frame(&scene);
         self.scene = Some(scene);
         self.observe()

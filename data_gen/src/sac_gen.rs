@@ -20,6 +20,7 @@ use std::time::Instant;
 use model::sac::SacConfig;
 use physics_envs::RewardVariant;
 use physics_envs::delayed_reward::delay_rewards;
+use physics_envs::seeding::derive_seed;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -29,14 +30,41 @@ use crate::sac_stream::{LearnerStream, quality_slice};
 use crate::sac_streams::{Advance, SacProgress, Streams};
 use crate::{DataError, Episode, GenConfig, GenReport, Quality};
 
+/// How the tasks are shared among SAC learners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SacMode {
+    /// One single-task learner per task (the references' per-task SAC runs).
+    PerTask,
+    /// `learners` goal-conditioned learners, each over every `learners`-th task (task `t` goes
+    /// to learner `t mod learners`), with the task parameter appended to the observation.
+    /// The learners' count is a setting, not the thread count, so the data do not depend on
+    /// the machine.
+    MultiTask {
+        /// Number of learners.
+        learners: usize,
+    },
+}
+
+/// Seed-path tag of multi-task learners (`derive_seed(seed, [MULTI_TASK_TAG, g])`), apart
+/// from the per-task learners' `derive_seed(seed, [task])`.
+const MULTI_TASK_TAG: u64 = 1 << 32;
+
+/// Environment steps per task of the default preset in multi-task mode (`mpdt gen
+/// --sac-mode multi-task`, [`SacGenConfig::multi_task`]).
+pub const MULTI_TASK_STEPS: u64 = 15_000;
+
 /// Settings of a SAC data generation run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SacGenConfig {
     /// Problem id (`cheetah-vel` or `ant-dir`).
     pub problem: String,
-    /// Every task's learner; its seed is replaced by `derive_seed(seed, [task])`.
+    /// How tasks are shared among learners.
+    pub mode: SacMode,
+    /// Every learner's settings; the seed is replaced by the learner's own
+    /// ([`Self::learner_seed`]).
     pub sac: SacConfig,
-    /// Environment steps each task's learner trains for.
+    /// Environment steps each task is played for.
     pub steps_per_task: u64,
     /// Main episodes per task in each quality's dataset.
     pub episodes: usize,
@@ -63,6 +91,7 @@ impl SacGenConfig {
     pub fn new(problem: &str) -> Self {
         Self {
             problem: problem.to_string(),
+            mode: SacMode::PerTask,
             sac: SacConfig::default(),
             steps_per_task: 100_000,
             episodes: 20,
@@ -87,6 +116,46 @@ impl SacGenConfig {
             prompt_episodes: 1,
             ..Self::new(problem)
         }
+    }
+
+    /// The task groups, one per learner, each in playing order, for a problem of `tasks` tasks.
+    pub fn groups(&self, tasks: usize) -> Vec<Vec<usize>> {
+        match self.mode {
+            SacMode::PerTask => (0..tasks).map(|t| vec![t]).collect(),
+            SacMode::MultiTask { learners } => (0..learners)
+                .map(|g| (g..tasks).step_by(learners).collect())
+                .collect(),
+        }
+    }
+
+    /// The seed of learner `g` of [`Self::groups`].
+    pub fn learner_seed(&self, g: usize) -> u64 {
+        match self.mode {
+            SacMode::PerTask => derive_seed(self.seed, &[g as u64]),
+            SacMode::MultiTask { .. } => derive_seed(self.seed, &[MULTI_TASK_TAG, g as u64]),
+        }
+    }
+
+    /// Turns these settings into multi-task mode with `learners` goal-conditioned learners:
+    /// each learner's warm-up becomes the random windows of all its tasks (`prompt_episodes +
+    /// episodes` uniform episodes per task, played round-robin like the rest).
+    pub fn multi_task(self, learners: usize) -> Result<Self, DataError> {
+        let spec = physics_envs::problem(&self.problem)?.spec().clone();
+        if learners == 0 || learners > spec.tasks.len() {
+            return Err(DataError::Invalid(format!(
+                "--learners {learners}: must be 1 to {} ({} has that many tasks)",
+                spec.tasks.len(),
+                self.problem
+            )));
+        }
+        let per_learner = spec.tasks.len().div_ceil(learners);
+        let window = (self.episodes + self.prompt_episodes) * spec.episode_len;
+        let sac = self.sac.clone().learning_starts((window * per_learner) as u64);
+        Ok(Self {
+            mode: SacMode::MultiTask { learners },
+            sac,
+            ..self
+        })
     }
 
     /// Sets the seed.
@@ -132,23 +201,26 @@ pub fn generate_sac(
     let reward = store.reward();
     let window = cfg.episodes + cfg.prompt_episodes;
     let budget = cfg.steps_per_task;
+    let groups = store.config().groups(spec.tasks.len());
     progress.tasks.set_length(spec.tasks.len() as u64);
     progress.steps.set_length(budget * spec.tasks.len() as u64);
-    let advanced: Vec<Advance> = spec
-        .tasks
+    let advanced: Vec<Advance> = groups
         .par_iter()
-        .map(|t| {
-            let advance = store.advance(t.index, budget, progress)?;
-            progress.tasks.inc(1);
+        .enumerate()
+        .map(|(g, tasks)| {
+            let advance = store.advance(g, tasks, budget, progress)?;
+            progress.tasks.inc(tasks.len() as u64);
             Ok(advance)
         })
         .collect::<Result<_, DataError>>()?;
     // steps simulated by this run (resumed steps cost none); faults over the whole streams
     let env_steps: u64 = advanced.iter().map(|a| a.env_steps).sum();
-    let streams: Vec<LearnerStream> = advanced
+    let mut by_task: Vec<(usize, LearnerStream)> = advanced
         .into_iter()
-        .map(|a| a.finished.expect("advanced to the budget"))
+        .flat_map(|a| a.finished.expect("advanced to the budget"))
         .collect();
+    by_task.sort_by_key(|(t, _)| *t);
+    let streams: Vec<LearnerStream> = by_task.into_iter().map(|(_, s)| s).collect();
     let faults: usize = streams.iter().map(|s| s.faulted).sum();
 
     let mut reports = Vec::new();

@@ -1,10 +1,11 @@
-//! A single-task SAC learner's episode stream and the random / medium / expert slices of it.
+//! SAC learners' per-task episode streams and the random / medium / expert slices of them.
 //!
 //! The paper's locomotion datasets are slices of one SAC learner's replay stream per task
 //! (env_facts.md §1.9, §2.9 and pitfall 12: MACAW's `buffers_*_sub_task_0.hdf5`): its first
-//! trajectories are random data, its last are expert data. [`learn_task`] runs
-//! [`model::sac::Sac`] on one task and keeps every complete episode in order; [`quality_slice`]
-//! picks `n` consecutive episodes of a quality:
+//! trajectories are random data, its last are expert data. A [`GroupLearner`] runs
+//! [`model::sac::Sac`] on one task, or goal-conditioned on several (the task parameter appended
+//! to the observation), and keeps every complete episode of each task in order;
+//! [`quality_slice`] picks `n` consecutive episodes of a quality from one task's stream:
 //!
 //! - random: the first `n` (the learner's uniform-random warm-up when `n` episodes fit in
 //!   `learning_starts`);
@@ -33,75 +34,128 @@ pub struct LearnerStream {
     pub faulted: usize,
 }
 
-/// One task's learner between two episodes: the agent, what it has played and where its loop
-/// is. [`TaskLearner::run`] plays whole episodes and an episode's reset depends on its index
-/// alone, so a copy taken between two runs (a checkpoint, [`crate::sac_checkpoint`]) continues
-/// exactly as the original would.
+/// One task a [`GroupLearner`] plays, and what it has played on it.
 #[derive(Debug, Clone)]
-pub struct TaskLearner {
+pub struct PlayedTask {
     /// The task index.
     pub task: usize,
-    /// The seed of the episodes' resets: episode `e` resets with `derive_seed(seed, [task, e])`.
-    pub seed: u64,
-    /// The agent.
-    pub learner: Sac,
-    /// What it has played so far.
+    /// Appended to every observation the learner sees on this task: empty for a single-task
+    /// learner, the task parameter for a goal-conditioned one. The stream keeps the raw
+    /// observations.
+    pub condition: Vec<f32>,
+    /// What the learner has played on this task so far.
     pub stream: LearnerStream,
-    /// Episodes started so far, faulted ones included: the next episode's `e`.
+    /// Episodes started on this task so far, faulted ones included: the next episode's `e`.
     pub episodes_started: u64,
 }
 
-impl TaskLearner {
-    /// A fresh learner for task `task` of an environment with these dimensions.
-    pub fn new(task: usize, sac: SacConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Self {
+/// One SAC learner and the tasks it plays, between two episodes: a single-task learner (one
+/// task, no conditioning) or a goal-conditioned one over several tasks. Each round plays one
+/// episode of every task still under its budget, in task order, so the tasks' streams grow
+/// together. An episode's reset depends on its task and index alone, so a copy taken between
+/// two episodes (a checkpoint, [`crate::sac_checkpoint`]) continues exactly as the original.
+#[derive(Debug, Clone)]
+pub struct GroupLearner {
+    /// The seed of the episodes' resets: episode `e` of task `t` resets with
+    /// `derive_seed(seed, [t, e])`.
+    pub seed: u64,
+    /// The agent.
+    pub learner: Sac,
+    /// The tasks, in playing order.
+    pub tasks: Vec<PlayedTask>,
+    /// Index into `tasks` of the next episode's task (where a round stopped).
+    pub next: usize,
+}
+
+impl GroupLearner {
+    /// A fresh learner for `tasks` (index and conditioning each) of an environment with these
+    /// dimensions; the agent's input is the observation followed by the conditioning, which
+    /// must have the same length for every task.
+    pub fn new(
+        tasks: Vec<(usize, Vec<f32>)>,
+        sac: SacConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        seed: u64,
+    ) -> Self {
+        let cond = tasks.first().map_or(0, |(_, c)| c.len());
+        assert!(
+            tasks.iter().all(|(_, c)| c.len() == cond),
+            "every task's conditioning has the same length"
+        );
         Self {
-            task,
             seed,
-            learner: Sac::new(sac, obs_dim, act_dim),
-            stream: LearnerStream {
-                episodes: Vec::new(),
-                env_steps: 0,
-                faulted: 0,
-            },
-            episodes_started: 0,
+            learner: Sac::new(sac, obs_dim + cond, act_dim),
+            tasks: tasks
+                .into_iter()
+                .map(|(task, condition)| PlayedTask {
+                    task,
+                    condition,
+                    stream: LearnerStream {
+                        episodes: Vec::new(),
+                        env_steps: 0,
+                        faulted: 0,
+                    },
+                    episodes_started: 0,
+                })
+                .collect(),
+            next: 0,
         }
     }
 
-    /// Plays episodes in `env` (task `self.task`'s) until at least `steps` environment steps in
-    /// all, finishing the episode running at the budget. After each episode `after(self, n)`
-    /// is called with its step count `n`; an error from it stops the run.
+    /// Environment steps over all tasks.
+    pub fn env_steps(&self) -> u64 {
+        self.tasks.iter().map(|t| t.stream.env_steps).sum()
+    }
+
+    /// Plays rounds in `envs` (`envs[i]` is `tasks[i]`'s environment) until every task has at
+    /// least `steps` environment steps, finishing the episode running at the budget. After each
+    /// episode `after(self, n)` is called with its step count `n`; an error from it stops the
+    /// run.
     pub fn run(
         &mut self,
-        env: &mut dyn Env,
+        envs: &mut [Box<dyn Env>],
         steps: u64,
         mut after: impl FnMut(&Self, u64) -> Result<(), DataError>,
     ) -> Result<(), DataError> {
-        while self.stream.env_steps < steps {
-            let start = self.stream.env_steps;
-            self.play_episode(env)?;
-            after(self, self.stream.env_steps - start)?;
+        assert_eq!(envs.len(), self.tasks.len(), "one environment per task");
+        while self.tasks.iter().any(|t| t.stream.env_steps < steps) {
+            let i = self.next;
+            self.next = (i + 1) % self.tasks.len();
+            if self.tasks[i].stream.env_steps >= steps {
+                continue;
+            }
+            let n = self.play_episode(i, envs[i].as_mut())?;
+            after(self, n)?;
         }
         Ok(())
     }
 
-    /// One episode: every transition reaches the learner, a complete one the stream.
-    fn play_episode(&mut self, env: &mut dyn Env) -> Result<(), DataError> {
-        let path = [self.task as u64, self.episodes_started];
+    /// One episode of `tasks[i]`: every transition reaches the learner, a complete one the
+    /// stream. Returns its step count.
+    fn play_episode(&mut self, i: usize, env: &mut dyn Env) -> Result<u64, DataError> {
+        let played = &mut self.tasks[i];
+        let path = [played.task as u64, played.episodes_started];
         let mut obs = env.reset(derive_seed(self.seed, &path));
-        self.episodes_started += 1;
-        let stream = &mut self.stream;
+        played.episodes_started += 1;
+        let condition = &played.condition;
+        let input = |obs: &[f32]| -> Vec<f32> { obs.iter().chain(condition).copied().collect() };
+        let stream = &mut played.stream;
         let mut episode = Episode::default();
+        let mut x = input(&obs);
+        let start = stream.env_steps;
         loop {
-            let action = self.learner.act(&obs);
+            let action = self.learner.act(&x);
             let step = env.step(&action)?;
             stream.env_steps += 1;
             if step.fault.is_some() {
                 stream.faulted += 1;
-                return Ok(());
+                return Ok(stream.env_steps - start);
             }
+            let next_x = input(&step.obs);
             // truncation keeps the real next observation and bootstraps (`done` = terminated)
             self.learner
-                .observe(&obs, &action, step.reward, &step.obs, step.terminated);
+                .observe(&x, &action, step.reward, &next_x, step.terminated);
             episode.observations.extend_from_slice(&obs);
             episode.actions.extend_from_slice(&action);
             episode.rewards.push(step.reward);
@@ -109,16 +163,18 @@ impl TaskLearner {
             episode.terminated = step.terminated;
             if step.done() {
                 stream.episodes.push(episode);
-                return Ok(());
+                return Ok(stream.env_steps - start);
             }
             obs = step.obs;
+            x = next_x;
         }
     }
 }
 
-/// Trains SAC on task `task` for at least `steps` environment steps (the episode running at
-/// the budget is finished), recording every episode; `bar` advances by each episode's steps.
-/// Episode `e` resets with `derive_seed(seed, [task, e])`; the learner is seeded by `sac.seed`.
+/// Trains a single-task SAC learner on task `task` for at least `steps` environment steps
+/// (the episode running at the budget is finished), recording every episode; `bar` advances by
+/// each episode's steps. Episode `e` resets with `derive_seed(seed, [task, e])`; the learner is
+/// seeded by `sac.seed`.
 pub fn learn_task(
     problem: &dyn Problem,
     task: usize,
@@ -128,13 +184,14 @@ pub fn learn_task(
     seed: u64,
     bar: &ProgressBar,
 ) -> Result<LearnerStream, DataError> {
-    let mut env = problem.make_env(task, options)?;
-    let mut learner = TaskLearner::new(task, sac, env.obs_dim(), env.act_dim(), seed);
-    learner.run(env.as_mut(), steps, |_, n| {
+    let mut envs = vec![problem.make_env(task, options)?];
+    let (o, a) = (envs[0].obs_dim(), envs[0].act_dim());
+    let mut learner = GroupLearner::new(vec![(task, Vec::new())], sac, o, a, seed);
+    learner.run(&mut envs, steps, |_, n| {
         bar.inc(n);
         Ok(())
     })?;
-    Ok(learner.stream)
+    Ok(learner.tasks.remove(0).stream)
 }
 
 /// The `n` consecutive episodes of `quality` in a stream of `returns` (see the module doc).

@@ -3,17 +3,19 @@
 //! ```text
 //! ROOT/streams/config.json                     the SacGenConfig the streams are made with
 //! ROOT/streams/wall.json                       the generation's wall time so far, seconds
-//! ROOT/streams/task_NN.checkpoint.safetensors  task NN's learner mid-run (crate::sac_checkpoint)
+//! ROOT/streams/task_NN.checkpoint.safetensors  per-task mode: task NN's learner mid-run
+//! ROOT/streams/learner_GG.checkpoint.safetensors  multi-task mode: learner GG mid-run
 //! ROOT/streams/task_NN.npz                     task NN's whole stream (D4RL arrays), once finished
 //! ROOT/streams/task_NN.json                    its step and fault counts
 //! ```
 //!
-//! Resuming: opening a root with the same settings keeps what is there; a finished task is
-//! loaded, an unfinished one continues from its checkpoint (written every
-//! [`SacGenConfig::checkpoint_every`] steps, at the end of an episode) and ends bit-identical
-//! to an uninterrupted run; different settings are refused. A finished stream replaces its
-//! task's checkpoint. Every file is written atomically. The wall time adds each run's time up
-//! to its last checkpoint or finished task, so a killed run's time counts too.
+//! Resuming: opening a root with the same settings keeps what is there; a finished learner's
+//! streams are loaded, an unfinished learner continues from its checkpoint
+//! ([`crate::sac_checkpoint`], written every [`SacGenConfig::checkpoint_every`] of its steps, at
+//! the end of an episode) and ends bit-identical to an uninterrupted run; different settings are
+//! refused. A learner's finished streams replace its checkpoint. Every file is written
+//! atomically. The wall time adds each run's time up to its last checkpoint or finished
+//! learner, so a killed run's time counts too.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -21,12 +23,12 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::ProgressBar;
-use physics_envs::seeding::derive_seed;
 use physics_envs::{EnvOptions, Problem, ProblemSpec, RewardVariant, problem};
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::write_atomic;
-use crate::sac_stream::{LearnerStream, TaskLearner};
+use crate::sac_gen::SacMode;
+use crate::sac_stream::{GroupLearner, LearnerStream};
 use crate::{DataError, SacGenConfig, TaskArrays, npz, sac_checkpoint};
 
 /// The progress of a SAC generation: tasks whose stream is ready, and environment steps over
@@ -104,11 +106,11 @@ impl WallClock {
     }
 }
 
-/// What [`Streams::advance`] did to one task.
+/// What [`Streams::advance`] did to one learner.
 #[derive(Debug, Clone)]
 pub struct Advance {
-    /// The task's whole stream, once it has reached its budget.
-    pub finished: Option<LearnerStream>,
+    /// Each of its tasks' whole stream (task index, stream), once all have reached the budget.
+    pub finished: Option<Vec<(usize, LearnerStream)>>,
     /// Environment steps simulated by this call.
     pub env_steps: u64,
 }
@@ -131,9 +133,21 @@ impl Streams {
         let reward = cfg.reward.unwrap_or(spec.default_reward());
         spec.check_reward(reward)?;
         let window = cfg.episodes + cfg.prompt_episodes;
-        if cfg.episodes == 0 || (window * spec.episode_len) as u64 > cfg.sac.learning_starts {
+        let groups = cfg.groups(spec.tasks.len());
+        if groups.iter().any(Vec::is_empty) {
             return Err(DataError::Invalid(format!(
-                "{} + {} episodes of {} steps must be at least 1 and fit in the {}-step random warm-up",
+                "{} learners for {} tasks leave a learner without a task",
+                groups.len(),
+                spec.tasks.len()
+            )));
+        }
+        // every task's random window lies in its learner's warm-up (rounds play all its tasks)
+        let per_learner = groups.iter().map(Vec::len).max().unwrap_or(1);
+        let warm_up = (window * spec.episode_len * per_learner) as u64;
+        if cfg.episodes == 0 || warm_up > cfg.sac.learning_starts {
+            return Err(DataError::Invalid(format!(
+                "{} + {} episodes of {} steps for each of a learner's {per_learner} tasks must \
+                 be at least 1 and fit in the {}-step random warm-up",
                 cfg.prompt_episodes, cfg.episodes, spec.episode_len, cfg.sac.learning_starts
             )));
         }
@@ -191,58 +205,76 @@ impl Streams {
         self.dir.join(format!("task_{task:02}.{ext}"))
     }
 
-    /// Advances task `task`'s learner to `steps` environment steps (at most its budget,
-    /// `steps_per_task`, and at the end of an episode), from its checkpoint if it has one, and
-    /// checkpoints it on the way and where it stops. Once the budget is reached the stream is
-    /// saved as finished and returned. `progress.steps` advances with every episode.
+    /// Advances learner `g` (over `tasks`) until each of its tasks has `steps` environment
+    /// steps (at most the budget, `steps_per_task`, and at the end of an episode), from its
+    /// checkpoint if it has one, and checkpoints it on the way and where it stops. Once every
+    /// task has reached the budget the streams are saved as finished and returned.
+    /// `progress.steps` advances with every episode.
     pub fn advance(
         &self,
-        task: usize,
+        g: usize,
+        tasks: &[usize],
         steps: u64,
         progress: &SacProgress,
     ) -> Result<Advance, DataError> {
         let spec = self.problem.spec();
         let budget = self.cfg.steps_per_task;
-        let (data_path, meta_path) = (self.path(task, "npz"), self.path(task, "json"));
-        let checkpoint = self.path(task, "checkpoint.safetensors");
-        if data_path.exists() && meta_path.exists() {
-            let stream = self.load_finished(&data_path, &meta_path)?;
+        let finished = |t: usize| self.path(t, "npz").exists() && self.path(t, "json").exists();
+        let checkpoint = self.checkpoint_path(g, tasks);
+        if tasks.iter().all(|&t| finished(t)) {
+            let streams = tasks
+                .iter()
+                .map(|&t| Ok((t, self.load_finished(t)?)))
+                .collect::<Result<Vec<_>, DataError>>()?;
             remove_if_present(&checkpoint)?;
-            progress.steps.inc(budget);
+            progress.steps.inc(budget * tasks.len() as u64);
             return Ok(Advance {
-                finished: Some(stream),
+                finished: Some(streams),
                 env_steps: 0,
             });
         }
-        let sac = self
-            .cfg
-            .sac
-            .clone()
-            .seed(derive_seed(self.cfg.seed, &[task as u64]));
+        let sac = self.cfg.sac.clone().seed(self.cfg.learner_seed(g));
         let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
         let mut learner = if checkpoint.exists() {
-            sac_checkpoint::load(&checkpoint, task, &sac, obs_dim, act_dim)?
+            sac_checkpoint::load(&checkpoint, tasks, &sac, obs_dim, act_dim)?
         } else {
-            TaskLearner::new(task, sac, obs_dim, act_dim, self.cfg.seed)
+            let conditioned = matches!(self.cfg.mode, SacMode::MultiTask { .. });
+            let played = tasks
+                .iter()
+                .map(|&t| {
+                    let c = if conditioned {
+                        spec.tasks[t].param.clone()
+                    } else {
+                        Vec::new()
+                    };
+                    (t, c)
+                })
+                .collect();
+            GroupLearner::new(played, sac, obs_dim, act_dim, self.cfg.seed)
         };
-        let resumed = learner.stream.env_steps;
+        let resumed = learner.env_steps();
         progress.steps.inc(resumed);
         let mut saved = resumed;
         // SAC learns from the per-step reward; delayed datasets are written from it
         let options = EnvOptions::default().reward(self.reward.per_step());
-        let mut env = self.problem.make_env(task, options)?;
-        learner.run(env.as_mut(), steps.min(budget), |t, n| {
+        let mut envs = tasks
+            .iter()
+            .map(|&t| self.problem.make_env(t, options))
+            .collect::<Result<Vec<_>, _>>()?;
+        let target = steps.min(budget);
+        let below_budget = |l: &GroupLearner| l.tasks.iter().any(|t| t.stream.env_steps < budget);
+        learner.run(&mut envs, target, |l, n| {
             progress.steps.inc(n);
-            let at = t.stream.env_steps;
-            if at < budget && at - saved >= self.cfg.checkpoint_every {
-                self.checkpoint(&checkpoint, t)?;
+            let at = l.env_steps();
+            if below_budget(l) && at - saved >= self.cfg.checkpoint_every {
+                self.checkpoint(&checkpoint, l)?;
                 saved = at;
             }
             Ok(())
         })?;
-        let env_steps = learner.stream.env_steps - resumed;
-        if learner.stream.env_steps < budget {
-            if learner.stream.env_steps > saved {
+        let env_steps = learner.env_steps() - resumed;
+        if below_budget(&learner) {
+            if learner.env_steps() > saved {
                 self.checkpoint(&checkpoint, &learner)?;
             }
             return Ok(Advance {
@@ -250,33 +282,48 @@ impl Streams {
                 env_steps,
             });
         }
-        let arrays = TaskArrays::from_episodes(&learner.stream.episodes, obs_dim, act_dim);
-        write_atomic(&data_path, &npz::encode(&arrays.to_arrays(), &data_path)?)?;
-        let meta = StreamMeta {
-            env_steps: learner.stream.env_steps,
-            faulted: learner.stream.faulted,
-        };
-        let json = serde_json::to_vec_pretty(&meta).expect("stream meta serialises");
-        write_atomic(&meta_path, &json)?;
+        for t in &learner.tasks {
+            let (data_path, meta_path) = (self.path(t.task, "npz"), self.path(t.task, "json"));
+            let arrays = TaskArrays::from_episodes(&t.stream.episodes, obs_dim, act_dim);
+            write_atomic(&data_path, &npz::encode(&arrays.to_arrays(), &data_path)?)?;
+            let meta = StreamMeta {
+                env_steps: t.stream.env_steps,
+                faulted: t.stream.faulted,
+            };
+            let json = serde_json::to_vec_pretty(&meta).expect("stream meta serialises");
+            write_atomic(&meta_path, &json)?;
+        }
         remove_if_present(&checkpoint)?;
         self.clock.save()?;
         Ok(Advance {
-            finished: Some(learner.stream),
+            finished: Some(
+                learner
+                    .tasks
+                    .into_iter()
+                    .map(|t| (t.task, t.stream))
+                    .collect(),
+            ),
             env_steps,
         })
     }
 
-    fn checkpoint(&self, path: &Path, learner: &TaskLearner) -> Result<(), DataError> {
-        sac_checkpoint::save(path, learner)?;
+    /// A per-task learner's checkpoint is named by its task, a multi-task learner's by its
+    /// index.
+    fn checkpoint_path(&self, g: usize, tasks: &[usize]) -> PathBuf {
+        match self.cfg.mode {
+            SacMode::PerTask => self.path(tasks[0], "checkpoint.safetensors"),
+            SacMode::MultiTask { .. } => self.dir.join(format!("learner_{g:02}.checkpoint.safetensors")),
+        }
+    }
+
+    fn checkpoint(&self, path: &Path, learner: &GroupLearner) -> Result<(), DataError> {
+        sac_checkpoint::save(path, learner, self.problem.spec().obs_dim)?;
         self.clock.save()
     }
 
-    fn load_finished(
-        &self,
-        data_path: &Path,
-        meta_path: &Path,
-    ) -> Result<LearnerStream, DataError> {
+    fn load_finished(&self, task: usize) -> Result<LearnerStream, DataError> {
         let spec = self.problem.spec();
+        let (data_path, meta_path) = (&self.path(task, "npz"), &self.path(task, "json"));
         let text = fs::read_to_string(meta_path).map_err(DataError::io(meta_path))?;
         let meta: StreamMeta = serde_json::from_str(&text)
             .map_err(|e| DataError::malformed(meta_path, e.to_string()))?;

@@ -5,8 +5,11 @@
 //! The behaviour metric is computed from the expert dataset's observations, so it checks what
 //! the files hold, not what the generator believed (issue 6's expert criteria):
 //!
-//! - cheetah-vel: mean |v_x − v_goal| over the second half of each episode (steps ⌊T/2⌋..T),
-//!   averaged over episodes; v_x = `obs[OBS_VX]`, the root's forward velocity. Pass: ≤ 0.15 m/s.
+//! - cheetah-vel: mean |v − v_goal| over the second half of each episode (steps ⌊T/2⌋..T−1),
+//!   averaged over episodes; v = (x_{t+1} − x_t)/dt from the torso x in consecutive
+//!   observations (`obs[OBS_TORSO_X]`), the velocity the reward scores. The instantaneous
+//!   `obs[OBS_VX]` swings by up to 0.3 m/s within a stride, so it would score the gait's
+//!   oscillation rather than the tracking. Pass: ≤ 0.15 m/s.
 //! - ant-dir: mean velocity along the task direction, v·(cos θ, sin θ) with v the root's
 //!   world-frame linear velocity `obs[OBS_LINEAR_VELOCITY..+2]`, over all steps of each
 //!   episode, averaged over episodes. Pass: ≥ 1 m/s.
@@ -33,7 +36,8 @@ const QUALITIES: [Quality; 3] = [Quality::Random, Quality::Medium, Quality::Expe
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BehaviourKind {
-    /// cheetah-vel: mean |v_x − v_goal| over each episode's second half, m/s; lower is better.
+    /// cheetah-vel: mean |v − v_goal| over each episode's second half, m/s (v from the torso's
+    /// displacement per step); lower is better.
     TrackingError,
     /// ant-dir: mean velocity along the goal direction, m/s; higher is better.
     DirectionalSpeed,
@@ -69,10 +73,13 @@ impl BehaviourKind {
     pub fn episode_value(self, param: &[f32], obs_dim: usize, episode: &Episode) -> f32 {
         let rows = episode.observations.chunks_exact(obs_dim);
         let values: Vec<f64> = match self {
-            Self::TrackingError => rows
-                .skip(episode.len() / 2)
-                .map(|o| f64::from((o[cheetah_vel::OBS_VX] - param[0]).abs()))
-                .collect(),
+            Self::TrackingError => {
+                let x: Vec<f32> = rows.map(|o| o[cheetah_vel::OBS_TORSO_X]).collect();
+                x.windows(2)
+                    .skip(episode.len() / 2)
+                    .map(|w| f64::from(((w[1] - w[0]) / cheetah_vel::ENV_DT - param[0]).abs()))
+                    .collect()
+            }
             Self::DirectionalSpeed => {
                 let (c, s) = (param[0].cos(), param[0].sin());
                 let v = ant_dir::OBS_LINEAR_VELOCITY;

@@ -85,14 +85,18 @@ fn summary_matches_the_arrays_and_names_bad_files() {
                 "{q} {sd}"
             );
         }
-        // mean over episodes of the mean |obs[8] − v_goal| over steps T/2..T
+        // mean over episodes of the mean |Δx/0.05 − v_goal| over steps T/2..T−1 (x = obs[17]);
+        // that velocity is the reward's, so |v − v_goal| never exceeds −reward
         let goal = f64::from(task.param[0]);
         let per_episode: Vec<f64> = raw_episodes(&root.path().join("expert").join(&file))
             .iter()
-            .map(|(rows, _)| {
-                let half: Vec<f64> = rows[rows.len() / 2..]
-                    .iter()
-                    .map(|o| (f64::from(o[8]) - goal).abs())
+            .map(|(rows, rewards)| {
+                let v = |t: usize| (f64::from(rows[t + 1][17]) - f64::from(rows[t][17])) / 0.05;
+                for t in 0..rows.len() - 1 {
+                    assert!((v(t) - goal).abs() <= -f64::from(rewards[t]) + 1e-3);
+                }
+                let half: Vec<f64> = (rows.len() / 2..rows.len() - 1)
+                    .map(|t| (v(t) - goal).abs())
                     .collect();
                 mean(&half)
             })

@@ -24,6 +24,30 @@ pub enum BenchCommand {
     /// A full batched zero-shot evaluation (every test task × episodes, model inference
     /// included), in environment steps per second.
     Eval(BenchEvalArgs),
+    /// SAC updates per second (critic, actor and temperature steps of CleanRL's schedule) at
+    /// the locomotion datasets' network size, on a buffer of random transitions.
+    Sac(BenchSacArgs),
+}
+
+/// Options of `mpdt bench sac`.
+#[derive(Debug, Args)]
+pub struct BenchSacArgs {
+    /// Observation length (cheetah-vel: 20, ant-dir: 27).
+    #[arg(long, default_value_t = 20)]
+    obs_dim: usize,
+    /// Action length (cheetah-vel: 6, ant-dir: 8).
+    #[arg(long, default_value_t = 6)]
+    act_dim: usize,
+    /// Updates to time after the warm-up.
+    #[arg(long, default_value_t = 2000)]
+    updates: u64,
+    /// Worker threads inside each update's products (1 is the per-task setting of `mpdt gen`,
+    /// which runs tasks in parallel instead).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Print JSON only.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Options of `mpdt bench eval`.
@@ -90,6 +114,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Env(args) => bench_env(args),
         BenchCommand::Train(args) => bench_train(args),
         BenchCommand::Eval(args) => bench_eval(args),
+        BenchCommand::Sac(args) => bench_sac(args),
     }
 }
 
@@ -220,6 +245,38 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
             out.tasks.len() * args.episodes,
             out.policy_calls,
             1e3 * seconds / out.policy_calls as f64
+        );
+    }
+    Ok(())
+}
+
+fn bench_sac(args: &BenchSacArgs) -> anyhow::Result<()> {
+    let cfg = model::sac::SacConfig::default();
+    let (o, a) = (args.obs_dim, args.act_dim);
+    let mut sac = model::sac::Sac::new(cfg.clone(), o, a);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut draw = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
+    let seconds = pool.install(|| {
+        for _ in 0..=cfg.learning_starts {
+            sac.observe(&draw(o), &draw(a), draw(1)[0], &draw(o), false);
+        }
+        let start = Instant::now();
+        for _ in 0..args.updates {
+            sac.observe(&draw(o), &draw(a), draw(1)[0], &draw(o), false);
+        }
+        start.elapsed().as_secs_f64()
+    });
+    let ms = 1e3 * seconds / args.updates as f64;
+    let record = json!({"obs_dim": o, "act_dim": a, "hidden": cfg.hidden, "batch": cfg.batch_size, "threads": args.threads, "updates": args.updates, "ms_per_update": ms, "updates_per_sec": (1e3 / ms).round()});
+    if args.json {
+        println!("{record}");
+    } else {
+        println!(
+            "SAC {o}→{:?}→{a}, batch {}: {ms:.2} ms per update ({} thread(s))",
+            cfg.hidden, cfg.batch_size, args.threads
         );
     }
     Ok(())

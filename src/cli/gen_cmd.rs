@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use data_gen::sac_gen::MULTI_TASK_STEPS;
 use data_gen::{GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac};
 use physics_envs::RewardVariant;
 
@@ -21,10 +22,19 @@ pub struct GenArgs {
     /// quality (`random/`, `medium/`, `expert/`).
     #[arg(long, default_value = "expert")]
     quality: String,
-    /// SAC preset for locomotion medium/expert data: default (CleanRL SAC, 100k steps per
-    /// task) or quick (seconds; for tests).
+    /// SAC preset for locomotion medium/expert data: default (CleanRL SAC; per-task mode 100k
+    /// steps per task, multi-task mode 15k) or quick (seconds; for tests).
     #[arg(long, default_value = "default")]
     preset: String,
+    /// How SAC learners share the tasks: multi-task (goal-conditioned learners, the task
+    /// parameter appended to the observation; see --learners) or per-task (one single-task
+    /// learner per task, as the references' data were made).
+    #[arg(long, default_value = "multi-task")]
+    sac_mode: String,
+    /// Goal-conditioned learners in multi-task mode, each over every N-th task. A setting, not
+    /// a thread count: the data depend on it.
+    #[arg(long, default_value_t = 2)]
+    learners: usize,
     /// Override the SAC training steps per task.
     #[arg(long)]
     steps_per_task: Option<u64>,
@@ -100,10 +110,19 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
         "all" => vec![Quality::Random, Quality::Medium, Quality::Expert],
         q => vec![q.parse()?],
     };
-    let mut cfg = match args.preset.as_str() {
-        "default" => SacGenConfig::new(&args.env),
-        "quick" => SacGenConfig::quick(&args.env),
-        other => anyhow::bail!("unknown preset '{other}' (known: default, quick)"),
+    let mut cfg = match (args.preset.as_str(), args.sac_mode.as_str()) {
+        ("default", "per-task") => SacGenConfig::new(&args.env),
+        ("default", "multi-task") => SacGenConfig::new(&args.env)
+            .steps_per_task(MULTI_TASK_STEPS)
+            .multi_task(args.learners)?,
+        ("quick", "per-task") => SacGenConfig::quick(&args.env),
+        ("quick", "multi-task") => SacGenConfig::quick(&args.env).multi_task(args.learners)?,
+        (_, "per-task" | "multi-task") => {
+            anyhow::bail!("unknown preset '{}' (known: default, quick)", args.preset)
+        }
+        (_, other) => {
+            anyhow::bail!("unknown --sac-mode '{other}' (known: multi-task, per-task)")
+        }
     }
     .seed(args.seed)
     .checkpoint_every(args.checkpoint_every);

@@ -30,6 +30,11 @@ pub const OBS_DIM: usize = 20;
 pub const ACT_DIM: usize = 6;
 /// Index of the root's forward velocity v_x (`qvel[0]`, m/s) in the observation.
 pub const OBS_VX: usize = 8;
+/// Index of the torso's absolute x (m) in the observation: the x the reward differentiates.
+pub const OBS_TORSO_X: usize = 17;
+/// Environment step, s (timestep 0.01 × frame skip 5 of `assets/cheetah_vel/`): the reward's
+/// velocity is the torso's x displacement over one step divided by this.
+pub const ENV_DT: f32 = 0.05;
 
 const LAYOUT: Layout = Layout {
     id: "cheetah-vel",
@@ -190,7 +195,8 @@ mod tests {
         let x0 = env.sim().root_position().x;
         let step = env.step(&[0.0; ACT_DIM]).unwrap();
         let dx = env.sim().root_position().x - x0;
-        assert!((step.obs[17] - env.sim().root_position().x).abs() < 1e-6);
+        assert!((step.obs[OBS_TORSO_X] - env.sim().root_position().x).abs() < 1e-6);
+        assert_eq!(env.body.dt(), ENV_DT);
         assert!(
             (step.obs[OBS_VX] - dx / 0.05).abs() < 0.3,
             "{} vs {}",

@@ -34,7 +34,10 @@ pub fn save(path: &Path, group: &GroupLearner, obs_dim: usize) -> Result<(), Dat
     file.put_value("seed", group.seed);
     file.put_value("next", group.next);
     let indices: Vec<usize> = group.tasks.iter().map(|t| t.task).collect();
-    file.put_value("tasks", serde_json::to_string(&indices).expect("indices serialise"));
+    file.put_value(
+        "tasks",
+        serde_json::to_string(&indices).expect("indices serialise"),
+    );
     let act_dim = group.learner.act_dim();
     let flags = |v: &[bool]| -> Vec<f32> { v.iter().map(|&b| f32::from(u8::from(b))).collect() };
     for (k, t) in group.tasks.iter().enumerate() {

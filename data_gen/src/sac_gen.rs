@@ -52,7 +52,7 @@ const MULTI_TASK_TAG: u64 = 1 << 32;
 
 /// Environment steps per task of the default preset in multi-task mode (`mpdt gen
 /// --sac-mode multi-task`, [`SacGenConfig::multi_task`]).
-pub const MULTI_TASK_STEPS: u64 = 15_000;
+pub const MULTI_TASK_STEPS: u64 = 25_000;
 
 /// Settings of a SAC data generation run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -150,7 +150,10 @@ impl SacGenConfig {
         }
         let per_learner = spec.tasks.len().div_ceil(learners);
         let window = (self.episodes + self.prompt_episodes) * spec.episode_len;
-        let sac = self.sac.clone().learning_starts((window * per_learner) as u64);
+        let sac = self
+            .sac
+            .clone()
+            .learning_starts((window * per_learner) as u64);
         Ok(Self {
             mode: SacMode::MultiTask { learners },
             sac,

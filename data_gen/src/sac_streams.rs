@@ -312,7 +312,9 @@ impl Streams {
     fn checkpoint_path(&self, g: usize, tasks: &[usize]) -> PathBuf {
         match self.cfg.mode {
             SacMode::PerTask => self.path(tasks[0], "checkpoint.safetensors"),
-            SacMode::MultiTask { .. } => self.dir.join(format!("learner_{g:02}.checkpoint.safetensors")),
+            SacMode::MultiTask { .. } => self
+                .dir
+                .join(format!("learner_{g:02}.checkpoint.safetensors")),
         }
     }
 

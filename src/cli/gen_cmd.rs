@@ -23,7 +23,7 @@ pub struct GenArgs {
     #[arg(long, default_value = "expert")]
     quality: String,
     /// SAC preset for locomotion medium/expert data: default (CleanRL SAC; per-task mode 100k
-    /// steps per task, multi-task mode 15k) or quick (seconds; for tests).
+    /// steps per task, multi-task mode 25k) or quick (seconds; for tests).
     #[arg(long, default_value = "default")]
     preset: String,
     /// How SAC learners share the tasks: multi-task (goal-conditioned learners, the task

@@ -133,8 +133,16 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
             "--out",
             out,
         ],
-        "unknown preset 'fast'",
+        "unknown SAC preset 'fast'",
     );
+    let sac = |extra: &[&'static str]| -> Vec<&str> {
+        let mut args = vec!["gen", "--env", "cheetah-vel", "--quality", "all"];
+        args.extend_from_slice(extra);
+        args.extend(["--out", out]);
+        args
+    };
+    fails_with_one_line(&sac(&["--sac-mode", "shared"]), "unknown SAC mode 'shared'");
+    fails_with_one_line(&sac(&["--learners", "0"]), "--learners 0: must be 1 to 40");
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--quality", "all", "--out", out],
         "unknown quality 'all'",

@@ -1,5 +1,6 @@
 //! The whole study on maze2d at the `smoke` budget: gen → train all five methods → eval on
 //! unseen and seen tasks → report; then the report, results.json and the runs are checked.
+//! And the same study on Cheetah-Velocity, whose data come from SAC learners.
 
 use std::path::Path;
 use std::process::Command;
@@ -10,12 +11,18 @@ use model::{Checkpoint, StateStats};
 use physics_envs::Split;
 
 fn reproduce(out: &Path) {
+    reproduce_with(out, &["--env", "maze2d"]);
+}
+
+fn reproduce_with(out: &Path, args: &[&str]) {
     let status = Command::new(env!("CARGO_BIN_EXE_mpdt"))
-        .args(["reproduce", "--env", "maze2d", "--preset", "smoke", "--out"])
+        .args(["reproduce", "--preset", "smoke"])
+        .args(args)
+        .arg("--out")
         .arg(out)
         .status()
         .expect("mpdt runs");
-    assert!(status.success(), "mpdt reproduce failed");
+    assert!(status.success(), "mpdt reproduce {args:?} failed");
 }
 
 #[test]
@@ -85,4 +92,66 @@ fn maze2d_study_end_to_end() {
     let before = std::fs::read(out.join("results.json")).unwrap();
     reproduce(&out);
     assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
+}
+
+#[test]
+fn cheetah_vel_study_runs_on_sac_learner_data() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("study");
+    reproduce_with(&out, &["--env", "cheetah-vel", "--seeds", "1"]);
+    // the data are a SAC generation root (multi-task, quick) and the study reads its expert/
+    let expert = out.join("data/cheetah-vel-sac/expert");
+    let dataset = Dataset::open(&expert).unwrap();
+    assert_eq!(dataset.manifest().generator, "sac-learner-stream");
+    assert!(
+        out.join("data/cheetah-vel-sac/streams/config.json")
+            .exists()
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let header = "| Problem | Task-Learned-DT | Task-DT | Trajectory-DT | Pure-Learned-DT | DT |";
+    assert_eq!(report.matches(header).count(), 2, "{report}");
+    assert!(report.contains("sac-learner-stream"), "{report}");
+    let study = StudyResults::load(&out.join("results.json")).unwrap();
+    let cheetah = &study.problems[0];
+    assert_eq!(cheetah.id, "cheetah-vel");
+    for method in Method::ALL {
+        assert!(cheetah.unseen[&method].iter().all(|s| s.is_finite()));
+    }
+
+    // an existing dataset is used as given, and must be the problem's expert data
+    let again = root.path().join("again");
+    let path = expert.to_str().unwrap();
+    reproduce_with(
+        &again,
+        &[
+            "--env",
+            "cheetah-vel",
+            "--seeds",
+            "1",
+            "--methods",
+            "dt",
+            "--data",
+            path,
+        ],
+    );
+    assert!(!again.join("data").exists());
+    let status = Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .args([
+            "reproduce",
+            "--env",
+            "ant-dir",
+            "--preset",
+            "smoke",
+            "--data",
+            path,
+        ])
+        .arg("--out")
+        .arg(root.path().join("wrong"))
+        .output()
+        .expect("mpdt runs");
+    let err = String::from_utf8_lossy(&status.stderr);
+    assert!(
+        !status.status.success() && err.contains("not ant-dir expert data"),
+        "{err}"
+    );
 }

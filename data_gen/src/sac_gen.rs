@@ -136,6 +136,36 @@ impl SacGenConfig {
         }
     }
 
+    /// A named preset (`default`: [`Self::new`], in multi-task mode with [`MULTI_TASK_STEPS`];
+    /// `quick`: [`Self::quick`]) in `mode` (`multi-task` with `learners` learners, or
+    /// `per-task`): what `mpdt gen` and `mpdt reproduce` build.
+    pub fn preset(
+        problem: &str,
+        preset: &str,
+        mode: &str,
+        learners: usize,
+    ) -> Result<Self, DataError> {
+        let base = match preset {
+            "default" => Self::new(problem),
+            "quick" => Self::quick(problem),
+            other => {
+                return Err(DataError::Invalid(format!(
+                    "unknown SAC preset '{other}' (known: default, quick)"
+                )));
+            }
+        };
+        match mode {
+            "per-task" => Ok(base),
+            "multi-task" if preset == "default" => {
+                base.steps_per_task(MULTI_TASK_STEPS).multi_task(learners)
+            }
+            "multi-task" => base.multi_task(learners),
+            other => Err(DataError::Invalid(format!(
+                "unknown SAC mode '{other}' (known: multi-task, per-task)"
+            ))),
+        }
+    }
+
     /// Turns these settings into multi-task mode with `learners` goal-conditioned learners:
     /// each learner's warm-up becomes the random windows of all its tasks (`prompt_episodes +
     /// episodes` uniform episodes per task, played round-robin like the rest).

@@ -92,8 +92,8 @@ fn summary_matches_the_arrays_and_names_bad_files() {
             .iter()
             .map(|(rows, rewards)| {
                 let v = |t: usize| (f64::from(rows[t + 1][17]) - f64::from(rows[t][17])) / 0.05;
-                for t in 0..rows.len() - 1 {
-                    assert!((v(t) - goal).abs() <= -f64::from(rewards[t]) + 1e-3);
+                for (t, &r) in rewards[..rows.len() - 1].iter().enumerate() {
+                    assert!((v(t) - goal).abs() <= -f64::from(r) + 1e-3);
                 }
                 let half: Vec<f64> = (rows.len() / 2..rows.len() - 1)
                     .map(|t| (v(t) - goal).abs())

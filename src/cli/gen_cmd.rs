@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use data_gen::sac_gen::MULTI_TASK_STEPS;
 use data_gen::{GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac};
 use physics_envs::RewardVariant;
 
@@ -110,22 +109,9 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
         "all" => vec![Quality::Random, Quality::Medium, Quality::Expert],
         q => vec![q.parse()?],
     };
-    let mut cfg = match (args.preset.as_str(), args.sac_mode.as_str()) {
-        ("default", "per-task") => SacGenConfig::new(&args.env),
-        ("default", "multi-task") => SacGenConfig::new(&args.env)
-            .steps_per_task(MULTI_TASK_STEPS)
-            .multi_task(args.learners)?,
-        ("quick", "per-task") => SacGenConfig::quick(&args.env),
-        ("quick", "multi-task") => SacGenConfig::quick(&args.env).multi_task(args.learners)?,
-        (_, "per-task" | "multi-task") => {
-            anyhow::bail!("unknown preset '{}' (known: default, quick)", args.preset)
-        }
-        (_, other) => {
-            anyhow::bail!("unknown --sac-mode '{other}' (known: multi-task, per-task)")
-        }
-    }
-    .seed(args.seed)
-    .checkpoint_every(args.checkpoint_every);
+    let mut cfg = SacGenConfig::preset(&args.env, &args.preset, &args.sac_mode, args.learners)?
+        .seed(args.seed)
+        .checkpoint_every(args.checkpoint_every);
     if let Some(steps) = args.steps_per_task {
         cfg = cfg.steps_per_task(steps);
     }

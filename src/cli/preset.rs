@@ -61,7 +61,8 @@ impl Preset {
         }
     }
 
-    /// A budget for about a quarter of an hour on two cores. What it cuts, relative to `paper`:
+    /// A budget for at most a quarter of an hour on two cores (11 min 14 s measured on an idle
+    /// machine, README "Results"). What it cuts, relative to `paper`:
     /// the model (H = 64, 2 layers, K = 3), the training (800 iterations × 5 steps of 8
     /// segments per task, 4000 steps instead of 60 000, warm-up 300 steps, and the paper's
     /// L = 30 learning rate 1e-3 for every method to make up for the short schedule), the

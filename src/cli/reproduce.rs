@@ -7,14 +7,14 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
-use data_gen::{Dataset, GenConfig, Quality, generate};
+use data_gen::{Dataset, GenConfig, Quality, SacGenConfig, generate, generate_sac};
 use eval::{Curve, EvalResults, LearningCurvePlot, MeanCurve, Method, Report, StudyResults};
 use model::Policy;
 use physics_envs::Split;
 
 use super::eval_cmd::{EvalInputs, results_path, save_results};
 use super::preset::Preset;
-use super::progress::bar;
+use super::progress::{bar, sac_bars};
 use super::train::{RunConfig, TrainArgs, run_config, train_run};
 
 /// Options of `mpdt reproduce`.
@@ -39,6 +39,10 @@ pub struct ReproduceArgs {
     /// Task-Learned-DT with L ∈ {0, 3, 15, 30}.
     #[arg(long)]
     ablation: Option<String>,
+    /// An existing expert dataset of this problem to study instead of generating one (e.g.
+    /// the `expert/` of `mpdt gen --env cheetah-vel --quality all`).
+    #[arg(long)]
+    data: Option<PathBuf>,
     /// Study directory: data/, runs/, report.md, results.json, plots.
     #[arg(long)]
     out: PathBuf,
@@ -107,22 +111,66 @@ fn finished(dir: &Path) -> anyhow::Result<Option<BTreeMap<String, EvalResults>>>
     Ok((all.contains_key("test") && all.contains_key("train")).then_some(all))
 }
 
-/// The study's expert dataset, generated unless a matching one is there; `true` if generated.
-fn ensure_data(problem: &str, preset: &Preset, dir: &Path) -> anyhow::Result<(Dataset, bool)> {
-    if let Ok(ds) = Dataset::open(dir) {
+/// Whether `problem`'s expert data come from SAC learners (`mpdt gen --quality all`).
+fn uses_sac(problem: &str) -> bool {
+    matches!(problem, "cheetah-vel" | "ant-dir")
+}
+
+/// The study's expert dataset under `dir`, generated unless a matching one is there; `true` if
+/// generated. SAC problems get a whole generation root (`dir/streams`, `dir/{random,medium,
+/// expert}`) from the default multi-task preset (`smoke`: the quick one), and study its
+/// `expert/`.
+fn ensure_data(
+    problem: &str,
+    preset: &Preset,
+    dir: &Path,
+) -> anyhow::Result<(Dataset, PathBuf, bool)> {
+    let expert = if uses_sac(problem) {
+        dir.join("expert")
+    } else {
+        dir.to_path_buf()
+    };
+    if let Ok(ds) = Dataset::open(&expert) {
         let m = ds.manifest();
         if m.problem == problem
             && m.quality == "expert"
-            && m.episodes_per_task == preset.gen_episodes
+            && (uses_sac(problem) || m.episodes_per_task == preset.gen_episodes)
         {
-            return Ok((ds, false));
+            return Ok((ds, expert, false));
         }
     }
-    let cfg = GenConfig::new(problem, Quality::Expert).episodes(preset.gen_episodes);
-    let progress = bar(0, "gen episodes");
-    generate(&cfg, dir, &progress)?;
-    progress.finish_and_clear();
-    Ok((Dataset::open(dir)?, true))
+    if uses_sac(problem) {
+        let sac_preset = if preset.name == "smoke" {
+            "quick"
+        } else {
+            "default"
+        };
+        let cfg = SacGenConfig::preset(problem, sac_preset, "multi-task", 2)?;
+        let progress = sac_bars();
+        generate_sac(&cfg, &[Quality::Expert], dir, &progress)?;
+        progress.steps.finish_and_clear();
+        progress.tasks.finish_and_clear();
+    } else {
+        let cfg = GenConfig::new(problem, Quality::Expert).episodes(preset.gen_episodes);
+        let progress = bar(0, "gen episodes");
+        generate(&cfg, dir, &progress)?;
+        progress.finish_and_clear();
+    }
+    Ok((Dataset::open(&expert)?, expert, true))
+}
+
+/// A dataset given with `--data`: it must be `problem`'s expert data.
+fn given_data(problem: &str, dir: &Path) -> anyhow::Result<Dataset> {
+    let ds = Dataset::open(dir).with_context(|| format!("--data {}", dir.display()))?;
+    let m = ds.manifest();
+    anyhow::ensure!(
+        m.problem == problem && m.quality == "expert",
+        "--data {}: a {} {} dataset, not {problem} expert data",
+        dir.display(),
+        m.problem,
+        m.quality
+    );
+    Ok(ds)
 }
 
 fn run_one(
@@ -201,9 +249,15 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let stages_path = args.out.join("stages.json");
     let mut stages = load_stages(&stages_path)?;
-    let data = args.out.join("data").join(format!("{}-expert", args.env));
     let start = Instant::now();
-    let (dataset, generated) = ensure_data(&args.env, &preset, &data)?;
+    let (dataset, data, generated) = match &args.data {
+        Some(dir) => (given_data(&args.env, dir)?, dir.clone(), false),
+        None => {
+            let suffix = if uses_sac(&args.env) { "sac" } else { "expert" };
+            let dir = args.out.join("data").join(format!("{}-{suffix}", args.env));
+            ensure_data(&args.env, &preset, &dir)?
+        }
+    };
     if generated {
         stages.insert("gen".into(), start.elapsed().as_secs_f64());
         eval::io::save_json(&stages_path, &stages)?;
@@ -309,6 +363,16 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
             .hyperparameter("rtg scale", config.train.rtg_scale)
             .hyperparameter("state statistics", "training tasks only");
     }
+    let m = dataset.manifest();
+    report = report
+        .hyperparameter("dataset", data.display())
+        .hyperparameter(
+            "dataset source",
+            format!(
+                "{} ({} episodes per task)",
+                m.generator, m.episodes_per_task
+            ),
+        );
     for (stage, secs) in &stages {
         report = report.stage_time(stage.clone(), *secs);
     }

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use data_gen::sac_stream::GroupLearner;
 use data_gen::summary::BehaviourKind;
-use data_gen::{SacGenConfig, SacMode, sac_checkpoint};
+use data_gen::{SacGenConfig, sac_checkpoint};
 use physics_envs::{EnvOptions, ProblemSpec, problem};
 
 /// Rounds per printed line.
@@ -45,24 +45,11 @@ fn train(env_id: &str, mode: &str, n: usize, steps: u64) -> anyhow::Result<()> {
         other => anyhow::bail!("unknown mode {other}"),
     };
     let tasks = cfg.groups(spec.tasks.len()).remove(g);
-    let conditioned = matches!(cfg.mode, SacMode::MultiTask { .. });
-    let played = tasks
-        .iter()
-        .map(|&t| {
-            let c = if conditioned {
-                spec.tasks[t].param.clone()
-            } else {
-                Vec::new()
-            };
-            (t, c)
-        })
-        .collect();
     let mut envs = tasks
         .iter()
         .map(|&t| p.make_env(t, EnvOptions::default()))
         .collect::<Result<Vec<_>, _>>()?;
-    let sac = cfg.sac.clone().seed(cfg.learner_seed(g));
-    let mut learner = GroupLearner::new(played, sac, spec.obs_dim, spec.act_dim, cfg.seed);
+    let mut learner = cfg.new_learner(g, &tasks, &spec);
     let start = Instant::now();
     let mut shown = 0;
     learner.run(&mut envs, steps, |l, _| {
@@ -92,8 +79,7 @@ fn from_checkpoint(path: &Path) -> anyhow::Result<()> {
                 || name.starts_with(&format!("task_{:02}.", tasks[0]))
         })
         .ok_or_else(|| anyhow::anyhow!("{name}: not a learner checkpoint of this root"))?;
-    let sac = cfg.sac.clone().seed(cfg.learner_seed(g));
-    let l = sac_checkpoint::load(path, tasks, &sac, spec.obs_dim, spec.act_dim)?;
+    let l = sac_checkpoint::load(path, tasks, &cfg.learner_sac(g), spec.obs_dim, spec.act_dim)?;
     for r in (BLOCK..=rounds(&l)).step_by(BLOCK) {
         print_block(&l, &spec, r, None);
     }

@@ -18,15 +18,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use model::sac::SacConfig;
-use physics_envs::RewardVariant;
 use physics_envs::delayed_reward::delay_rewards;
 use physics_envs::seeding::derive_seed;
+use physics_envs::{ProblemSpec, RewardVariant};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::Staging;
 use crate::generate::{TaskEpisodes, manifest, write_task};
-use crate::sac_stream::{LearnerStream, quality_slice};
+use crate::sac_stream::{GroupLearner, LearnerStream, quality_slice};
 use crate::sac_streams::{Advance, SacProgress, Streams};
 use crate::{DataError, Episode, GenConfig, GenReport, Quality};
 
@@ -189,6 +189,35 @@ impl SacGenConfig {
             sac,
             ..self
         })
+    }
+
+    /// Learner `g`'s settings (its own seed, [`Self::learner_seed`]).
+    pub fn learner_sac(&self, g: usize) -> SacConfig {
+        self.sac.clone().seed(self.learner_seed(g))
+    }
+
+    /// A fresh learner `g` over `tasks` of a problem with this `spec`: conditioned on each
+    /// task's parameter in multi-task mode, unconditioned in per-task mode.
+    pub fn new_learner(&self, g: usize, tasks: &[usize], spec: &ProblemSpec) -> GroupLearner {
+        let conditioned = matches!(self.mode, SacMode::MultiTask { .. });
+        let played = tasks
+            .iter()
+            .map(|&t| {
+                let c = if conditioned {
+                    spec.tasks[t].param.clone()
+                } else {
+                    Vec::new()
+                };
+                (t, c)
+            })
+            .collect();
+        GroupLearner::new(
+            played,
+            self.learner_sac(g),
+            spec.obs_dim,
+            spec.act_dim,
+            self.seed,
+        )
     }
 
     /// Sets the seed.

@@ -233,24 +233,12 @@ impl Streams {
                 env_steps: 0,
             });
         }
-        let sac = self.cfg.sac.clone().seed(self.cfg.learner_seed(g));
         let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
         let mut learner = if checkpoint.exists() {
+            let sac = self.cfg.learner_sac(g);
             sac_checkpoint::load(&checkpoint, tasks, &sac, obs_dim, act_dim)?
         } else {
-            let conditioned = matches!(self.cfg.mode, SacMode::MultiTask { .. });
-            let played = tasks
-                .iter()
-                .map(|&t| {
-                    let c = if conditioned {
-                        spec.tasks[t].param.clone()
-                    } else {
-                        Vec::new()
-                    };
-                    (t, c)
-                })
-                .collect();
-            GroupLearner::new(played, sac, obs_dim, act_dim, self.cfg.seed)
+            self.cfg.new_learner(g, tasks, spec)
         };
         let resumed = learner.env_steps();
         progress.steps.inc(resumed);

@@ -22,7 +22,8 @@ use physics_envs::{RewardVariant, Split};
 use serde::Serialize;
 
 use crate::dataset::MANIFEST;
-use crate::{DataError, Dataset, Episode, Quality};
+use crate::sac_gen::SacMode;
+use crate::{DataError, Dataset, Episode, Quality, SacGenConfig};
 
 /// Largest passing cheetah-vel tracking error, m/s (issue 6).
 pub const CHEETAH_MAX_TRACKING_ERROR: f32 = 0.15;
@@ -176,6 +177,9 @@ pub struct DataSummary {
     pub behaviour_kind: Option<BehaviourKind>,
     /// Tasks passing the expert criterion, out of those measured.
     pub passing: Option<(usize, usize)>,
+    /// The SAC generation's settings (`ROOT/streams/config.json`), if `root` is a generation
+    /// root.
+    pub sac: Option<SacGenConfig>,
     /// Per-task rows, in task-index order.
     pub tasks: Vec<TaskSummary>,
 }
@@ -271,7 +275,16 @@ pub fn summarize(root: &Path) -> Result<DataSummary, DataError> {
         .iter()
         .filter_map(|t| t.behaviour.map(|b| b.pass))
         .collect();
+    let config = root.join("streams").join("config.json");
+    let sac = match std::fs::read(&config) {
+        Ok(bytes) => Some(
+            serde_json::from_slice(&bytes)
+                .map_err(|e| DataError::malformed(&config, e.to_string()))?,
+        ),
+        Err(_) => None,
+    };
     Ok(DataSummary {
+        sac,
         root: root.to_path_buf(),
         problem: first.problem.clone(),
         qualities: datasets.iter().map(|(q, _)| *q).collect(),
@@ -317,6 +330,20 @@ impl DataSummary {
             self.seed,
             self.episodes_per_task
         );
+        if let Some(sac) = &self.sac {
+            let mode = match sac.mode {
+                SacMode::PerTask => "one single-task learner per task".to_string(),
+                SacMode::MultiTask { learners } => {
+                    format!("{learners} goal-conditioned multi-task learners")
+                }
+            };
+            let _ = writeln!(
+                out,
+                "SAC: {mode}, {} environment steps per task, {:?} hidden units, batch {}, \
+                 {}-step warm-up per learner (`streams/config.json`).",
+                sac.steps_per_task, sac.sac.hidden, sac.sac.batch_size, sac.sac.learning_starts
+            );
+        }
         let wall = self
             .wall_seconds
             .map_or_else(|| "not recorded".to_string(), duration);

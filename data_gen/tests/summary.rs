@@ -116,6 +116,10 @@ fn summary_matches_the_arrays_and_names_bad_files() {
     let md = summary.to_markdown();
     assert!(md.starts_with("# cheetah-vel datasets"), "{md}");
     assert!(md.contains("Generation wall time: 0 h"), "{md}");
+    assert!(
+        md.contains("SAC: one single-task learner per task, 800 environment steps"),
+        "{md}"
+    );
     assert_eq!(md.lines().filter(|l| l.starts_with("| ")).count(), 41);
     assert!(md.contains(&format!("{passing} of 40 tasks pass")));
     serde_json::to_string(&summary).unwrap();

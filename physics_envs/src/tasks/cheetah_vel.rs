@@ -196,7 +196,8 @@ mod tests {
         let step = env.step(&[0.0; ACT_DIM]).unwrap();
         let dx = env.sim().root_position().x - x0;
         assert!((step.obs[OBS_TORSO_X] - env.sim().root_position().x).abs() < 1e-6);
-        assert_eq!(env.body.dt(), ENV_DT);
+        // 5 × 0.01 in f32 is 0.049999997: the same step to 6e-8 relative
+        assert!((env.body.dt() - ENV_DT).abs() < 1e-7);
         assert!(
             (step.obs[OBS_VX] - dx / 0.05).abs() < 0.3,
             "{} vs {}",

@@ -26,7 +26,7 @@ pub use episode::{Episode, TaskArrays};
 pub use error::DataError;
 pub use generate::{GenConfig, GenReport, Quality, generate};
 pub use manifest::{Manifest, TaskRecord};
-pub use sac_gen::{SacGenConfig, SacMode, generate_sac};
+pub use sac_gen::{SacGenConfig, SacMode, generate_sac, learns_with_sac};
 pub use sac_streams::SacProgress;
 pub use summary::{DataSummary, summarize};
 pub use training::StateStatsSource;

@@ -50,6 +50,12 @@ pub enum SacMode {
 /// from the per-task learners' `derive_seed(seed, [task])`.
 const MULTI_TASK_TAG: u64 = 1 << 32;
 
+/// Whether `problem`'s medium and expert data come from SAC learners (the locomotion
+/// problems; the others have scripted experts).
+pub fn learns_with_sac(problem: &str) -> bool {
+    matches!(problem, "cheetah-vel" | "ant-dir")
+}
+
 /// Environment steps per task of the default preset in multi-task mode (`mpdt gen
 /// --sac-mode multi-task`, [`SacGenConfig::multi_task`]).
 pub const MULTI_TASK_STEPS: u64 = 25_000;

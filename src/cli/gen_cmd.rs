@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use data_gen::{GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac};
+use data_gen::{
+    GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
+};
 use physics_envs::RewardVariant;
 
 use super::progress::{bar, sac_bars};
@@ -77,7 +79,7 @@ pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
 
 /// Whether `--quality` on `env` asks for SAC learner data.
 fn uses_sac(env: &str, quality: &str) -> bool {
-    matches!(env, "cheetah-vel" | "ant-dir") && quality != "random"
+    learns_with_sac(env) && quality != "random"
 }
 
 /// Runs the generation and prints a per-task summary.

@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
-use data_gen::{Dataset, GenConfig, Quality, SacGenConfig, generate, generate_sac};
+use data_gen::{
+    Dataset, GenConfig, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
+};
 use eval::{Curve, EvalResults, LearningCurvePlot, MeanCurve, Method, Report, StudyResults};
 use model::Policy;
 use physics_envs::Split;
@@ -111,11 +113,6 @@ fn finished(dir: &Path) -> anyhow::Result<Option<BTreeMap<String, EvalResults>>>
     Ok((all.contains_key("test") && all.contains_key("train")).then_some(all))
 }
 
-/// Whether `problem`'s expert data come from SAC learners (`mpdt gen --quality all`).
-fn uses_sac(problem: &str) -> bool {
-    matches!(problem, "cheetah-vel" | "ant-dir")
-}
-
 /// The study's expert dataset under `dir`, generated unless a matching one is there; `true` if
 /// generated. SAC problems get a whole generation root (`dir/streams`, `dir/{random,medium,
 /// expert}`) from the default multi-task preset (`smoke`: the quick one), and study its
@@ -125,7 +122,7 @@ fn ensure_data(
     preset: &Preset,
     dir: &Path,
 ) -> anyhow::Result<(Dataset, PathBuf, bool)> {
-    let expert = if uses_sac(problem) {
+    let expert = if learns_with_sac(problem) {
         dir.join("expert")
     } else {
         dir.to_path_buf()
@@ -134,12 +131,12 @@ fn ensure_data(
         let m = ds.manifest();
         if m.problem == problem
             && m.quality == "expert"
-            && (uses_sac(problem) || m.episodes_per_task == preset.gen_episodes)
+            && (learns_with_sac(problem) || m.episodes_per_task == preset.gen_episodes)
         {
             return Ok((ds, expert, false));
         }
     }
-    if uses_sac(problem) {
+    if learns_with_sac(problem) {
         let sac_preset = if preset.name == "smoke" {
             "quick"
         } else {
@@ -253,7 +250,11 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     let (dataset, data, generated) = match &args.data {
         Some(dir) => (given_data(&args.env, dir)?, dir.clone(), false),
         None => {
-            let suffix = if uses_sac(&args.env) { "sac" } else { "expert" };
+            let suffix = if learns_with_sac(&args.env) {
+                "sac"
+            } else {
+                "expert"
+            };
             let dir = args.out.join("data").join(format!("{}-{suffix}", args.env));
             ensure_data(&args.env, &preset, &dir)?
         }

@@ -51,10 +51,9 @@ fn run(
     (first, goals, top)
 }
 
-/// Meta-World tasks have no reset noise, so one episode per task is every episode of it. The
-/// issue asks for ≥ 95 % success on every task; on rapier one push task of 50 misses (the grasped
-/// puck rises with the hand during the fast approach and passes over the goal), so this asserts
-/// ≥ 95 % of tasks per problem and that the goal slot is zero in every observation.
+/// Meta-World tasks have no reset noise, so one episode per task is every episode of it, and the
+/// issue's "≥ 95 % of episodes on every task" means every task succeeds. Also checks that the
+/// goal slot is zero in every observation.
 #[test]
 fn scripted_experts_succeed_and_never_see_the_goal() {
     for (id, policy) in PROBLEMS {
@@ -74,8 +73,10 @@ fn scripted_experts_succeed_and_never_see_the_goal() {
             .filter(|(_, f)| f.is_none())
             .map(|(t, _)| *t)
             .collect();
-        let rate = 1.0 - failed.len() as f32 / 50.0;
-        assert!(rate >= 0.95, "{id}: experts failed on tasks {failed:?}");
+        assert!(
+            failed.is_empty(),
+            "{id}: experts failed on tasks {failed:?}"
+        );
         let mut firsts: Vec<usize> = results.iter().filter_map(|(_, f)| *f).collect();
         firsts.sort_unstable();
         // Meta-World's scripted policies first succeed at step 33-72 (reach), 53-73 (push)

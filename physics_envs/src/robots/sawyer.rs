@@ -45,6 +45,10 @@ pub struct ScenePhysics {
     pub gravity: [f32; 3],
     /// rapier solver iterations per physics step.
     pub solver_iterations: usize,
+    /// Projected Gauss-Seidel iterations in each solver iteration (rapier's
+    /// `num_internal_pgs_iterations`, default 1): the mocap weld and the squeezed grasp are
+    /// stiff coupled constraints on one multibody, and a single sweep leaves them unconverged.
+    pub pgs_iterations: usize,
     /// Contact spring natural frequency, Hz.
     pub contact_hz: f32,
     /// Contact spring damping ratio.
@@ -325,6 +329,7 @@ impl SawyerModel {
         world.gravity = vec3(p.physics.gravity);
         world.integration_parameters.dt = p.physics.timestep;
         world.integration_parameters.num_solver_iterations = p.physics.solver_iterations;
+        world.integration_parameters.num_internal_pgs_iterations = p.physics.pgs_iterations;
         let contact =
             SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
         world.integration_parameters.contact_softness = contact;

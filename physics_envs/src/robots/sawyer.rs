@@ -4,7 +4,7 @@
 //! | | |
 //! |---|---|
 //! | arm | `assets/sawyer/sawyer.urdf` via rapier3d-urdf, fixed base; 7 hinges (damping 10, armature 0.001) |
-//! | hand control | a kinematic `mocap` body welded to `hand` by a soft fixed joint (8.4 Hz, MuJoCo's solref 0.02) |
+//! | hand control | a kinematic `mocap` body welded to `hand` by a fixed joint with softness 8.4 Hz (MuJoCo's solref 0.02); on a multibody link rapier applies it to the position correction only |
 //! | gripper | slide joints `r_close` / `l_close`, force = 400·(ctrl − q), armature 100, damping 1000 |
 //! | contacts | gripper base, claws and pads against table, walls and puck; Max friction combine |
 //! | timestep | 0.0025 s, 5 physics steps per env step |

@@ -1,7 +1,7 @@
 //! The Sawyer scene: the URDF arm's kinematics, the mocap hand, the grasp, and the ML1 tasks.
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
-use physics_envs::robots::sawyer::{ARM_JOINTS, SawyerModel};
+use physics_envs::robots::sawyer::{ARM_JOINTS, SawyerModel, SawyerScene, SceneParams};
 use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
 use physics_envs::{Env, EnvOptions, Split, problem};
 use rand::{Rng, SeedableRng};
@@ -145,6 +145,94 @@ fn gripper_holds_the_puck_while_lifting() {
     assert!(
         scene.puck_pose().translation.z < 0.03,
         "released, the puck falls back"
+    );
+}
+
+/// Folding the fixed links (`[physics] fold_fixed_links`) changes how rapier stores the arm,
+/// not its physics: the folded bodies carry the summed mass, the reset ends in the same state,
+/// and the arm follows the same trajectory (4e-5 m measured) with the gripper held open.
+#[test]
+fn folding_fixed_links_keeps_the_dynamics() {
+    let mut params = SceneParams::load().unwrap();
+    assert!(
+        params.physics.fold_fixed_links,
+        "the scene folds by default"
+    );
+    params.physics.fold_fixed_links = false;
+    let unfolded = SawyerModel::with_params(params).unwrap();
+    let folded = SawyerModel::load().unwrap();
+    let puck = [0.02, 0.62, 0.02];
+    let (mut a, mut b) = (unfolded.build(puck), folded.build(puck));
+    assert_eq!((a.bodies().len(), b.bodies().len()), (15, 10));
+    let mass = |s: &SawyerScene| s.bodies().iter().map(|(_, m)| m.mass()).sum::<f32>();
+    assert!(
+        (mass(&a) - mass(&b)).abs() < 1e-4,
+        "{} vs {}",
+        mass(&a),
+        mass(&b)
+    );
+    let gap = |a: &SawyerScene, b: &SawyerScene| {
+        let frames = a.link_frames().into_iter().zip(b.link_frames());
+        let links = frames.map(|((_, p), (_, q))| p.translation.distance(q.translation));
+        let puck = a
+            .puck_pose()
+            .translation
+            .distance(b.puck_pose().translation);
+        links.fold(puck, f32::max)
+    };
+    assert!(
+        gap(&a, &b) < 1e-4,
+        "home states differ by {} m",
+        gap(&a, &b)
+    );
+    for t in [[0.1, 0.7, 0.25], [-0.1, 0.5, 0.08], [0.02, 0.62, 0.12]] {
+        for _ in 0..40 {
+            for s in [&mut a, &mut b] {
+                let h = s.hand_position();
+                s.move_mocap([
+                    10.0 * (t[0] - h.x),
+                    10.0 * (t[1] - h.y),
+                    10.0 * (t[2] - h.z),
+                ]);
+                s.step(-1.0).unwrap();
+            }
+            let g = gap(&a, &b);
+            assert!(g < 1e-4, "towards {t:?}: the builds are {g} m apart");
+        }
+    }
+}
+
+/// A finger moves as its slide joint integrates the actuator force: one env step of closing
+/// from rest equals the solver's semi-implicit steps (damping implicit, one per substep) of
+/// (armature + claw mass)·q̈ = kp·(1 − q) − damping·q̇. The reaction on the hand must not slow it:
+/// rapier mis-applies a force on a massless multibody link, and before the fixed links were
+/// folded the reaction sat on the massless `hand` and the first step moved 0.22 mm, not 0.37.
+#[test]
+fn a_finger_integrates_its_actuator_force() {
+    let model = SawyerModel::load().unwrap();
+    let p = model.params();
+    let mut scene = model.build([0.0, 0.6, 0.02]);
+    let start = scene.finger_qpos()[0];
+    scene.step(1.0).unwrap();
+    let moved = scene.finger_qpos()[0] - start;
+    let (g, physics) = (&p.gripper, &p.physics);
+    let claw = scene
+        .bodies()
+        .into_iter()
+        .find(|(n, _)| n == "rightclaw")
+        .unwrap()
+        .1;
+    let inertia = g.armature + claw.mass();
+    let dt = physics.timestep / physics.solver_iterations as f32;
+    let (mut q, mut v) = (start, 0.0f32);
+    for _ in 0..physics.solver_iterations {
+        v = (v + dt * g.kp * (1.0 - q) / inertia) / (1.0 + dt * g.damping / inertia);
+        q += dt * v;
+    }
+    let expected = q - start;
+    assert!(
+        (moved - expected).abs() < 0.01 * expected,
+        "the right finger moved {moved:.3e} m in one step, its joint integrates {expected:.3e}"
     );
 }
 

@@ -7,8 +7,9 @@ Jobs (the "kind" field), each on an MJCF file from assets/ ("model" field, a pat
              joint names and body frames (xpos, xquat) at the given qpos configurations; with
              "keep_links" (for a URDF) the import keeps every link as a body and the file's
              inertials (compiler fusestatic off, inertiafromgeom false, set through MjSpec:
-             the file is unchanged), and the answer adds the masses of the default import
-             ("default_masses": fixed links fused into their parents, inertia from geoms)
+             the file is unchanged), and the answer adds "fused" (the masses and inertials of
+             the import with fixed links fused into their parents, still the file's inertials)
+             and the masses of the default import ("default_masses": fused, inertia from geoms)
   settle  -- zero action from qpos0 for "steps" environment steps of "frame_skip" physics steps
   random  -- uniform random actions in [-1, 1] with the references' reset noise; per-step
              root x-velocity and episode lengths, terminating when "healthy_z" is given and the
@@ -28,12 +29,12 @@ import sys
 import numpy as np
 
 
-def load(path, keep_links=False):
+def load(path, keep_links=False, file_inertials=False):
     import mujoco
 
-    if keep_links:
+    if keep_links or file_inertials:
         spec = mujoco.MjSpec.from_file(path)
-        spec.compiler.fusestatic = False
+        spec.compiler.fusestatic = not keep_links
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         m = spec.compile()
     else:
@@ -70,6 +71,11 @@ def model_job(job):
               "joints": [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]}
     if keep_links:
         answer["default_masses"] = body_masses(mujoco, load(job["model"])[1])[1]
+        fused = load(job["model"], file_inertials=True)[1]
+        fused_names, fused_masses = body_masses(mujoco, fused)
+        answer["fused"] = {"masses": fused_masses,
+                           "inertials": {n: inertial(mujoco, fused, i)
+                                         for i, n in enumerate(fused_names) if n}}
     return answer
 
 

@@ -12,7 +12,7 @@ use physics_envs::tasks::ml1::{Ml1, Ml1Kind, RewardInput};
 use physics_envs::{Env, EnvOptions, Problem, Split};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rapier3d::prelude::{Rotation, Vector};
+use rapier3d::prelude::{MassProperties, Rotation, Vector};
 use serde_json::{Value, json};
 
 use crate::{Report, asset, floats, num, python, random_action};
@@ -63,15 +63,112 @@ fn angle_error(ours: Rotation, xquat: &Value) -> f64 {
     2.0 * (sin / n).atan2(rw.abs() / n)
 }
 
+/// The largest differences between mpdt's bodies' mass properties and those of MuJoCo's bodies
+/// of the same name (`masses` and `inertials` of a model answer); bodies MuJoCo fused away are
+/// skipped and `bodies` counts the compared ones.
+#[derive(Default)]
+struct MassErrors {
+    /// Relative mass error (absolute for massless bodies).
+    mass: f64,
+    /// Centre-of-mass error in the body frame, bodies with mass only, m.
+    com: f64,
+    /// Inertia-tensor element error relative to the body's largest element.
+    inertia: f64,
+    /// Total mass: mpdt's, MuJoCo's.
+    total: (f64, f64),
+    bodies: usize,
+}
+
+impl MassErrors {
+    fn measure(ours: &[(String, MassProperties)], masses: &Value, inertials: &Value) -> Self {
+        let mut e = Self::default();
+        for (name, mprops) in ours {
+            let Some(m) = masses[name].as_f64() else {
+                continue;
+            };
+            let mine = f64::from(mprops.mass());
+            e.mass = e
+                .mass
+                .max(if m > 0.0 { (mine - m).abs() / m } else { mine });
+            e.total = (e.total.0 + mine, e.total.1 + m);
+            e.bodies += 1;
+            let inertial = &inertials[name];
+            // A massless body has no centre of mass (MuJoCo puts it at the body's offset).
+            if m > 0.0 {
+                e.com = e
+                    .com
+                    .max(position_error(mprops.local_com, &floats(&inertial["ipos"])));
+            }
+            let tensor = mprops.reconstruct_inertia_matrix();
+            let reference: Vec<Vec<f64>> = inertial["inertia"]
+                .as_array()
+                .expect("3x3")
+                .iter()
+                .map(floats)
+                .collect();
+            let largest = reference
+                .iter()
+                .flatten()
+                .fold(0.0f64, |a, &b| a.max(b.abs()));
+            for (i, row) in reference.iter().enumerate() {
+                for (j, &r) in row.iter().enumerate() {
+                    let d = (f64::from(tensor.col(j)[i]) - r).abs();
+                    e.inertia = e.inertia.max(if largest > 0.0 { d / largest } else { d });
+                }
+            }
+        }
+        e
+    }
+
+    /// The four report rows, `what` naming the bodies.
+    fn report(&self, report: &mut Report, what: &str) {
+        report.within(
+            "1 model",
+            format!("sawyer ({what}, {} bodies): total mass, kg", self.bodies),
+            self.total.0,
+            self.total.1,
+            1e-3 * self.total.1,
+        );
+        report.within(
+            "1 model",
+            format!("sawyer ({what}): max relative body-mass error (absolute for massless bodies)"),
+            self.mass,
+            0.0,
+            1e-3,
+        );
+        report.within(
+            "1 model",
+            format!(
+                "sawyer ({what}): max centre-of-mass error in the body frame (bodies with mass), m"
+            ),
+            self.com,
+            0.0,
+            1e-4,
+        );
+        report.within(
+            "1 model",
+            format!(
+                "sawyer ({what}): max inertia-tensor element error / the body's largest element"
+            ),
+            self.inertia,
+            0.0,
+            1e-3,
+        );
+    }
+}
+
 /// Check 1: the link masses, centres of mass and inertia tensors of the URDF as rapier3d-urdf
 /// and MuJoCo load it, and the link frames, the hand and the two finger sites at the reset pose,
 /// at zero and at two random arm configurations.
 ///
 /// MuJoCo's default URDF import fuses fixed-joint links into their parents and gives massless
-/// links the mass of their collision geoms (density 1000): that model has no `hand` or pad
-/// bodies and heavier `right_l6` and claws. The asserted rows therefore use the same file
-/// imported with fusestatic off and inertia from the file only (compiler options set through
-/// MjSpec, the asset unchanged); the default import's differing masses are reported beside them.
+/// links the mass of their collision geoms (density 1000). Both imports are compared with the
+/// file's inertials (compiler inertiafromgeom false, set through MjSpec, the asset unchanged):
+/// every link of mpdt's unfolded build against the import with fusestatic off, and every body of
+/// the scene as simulated (fixed links folded, `[physics] fold_fixed_links`) against the import
+/// with fusestatic on, whose fusing is MuJoCo's own. The link frames of the simulated scene are
+/// compared for every URDF link, folded or not; the default import's differing masses are
+/// reported beside them.
 pub fn check_model(report: &mut Report, model: &SawyerModel) {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let mut configs = vec![model.params().arm.reset_qpos, [0.0; 7]];
@@ -96,57 +193,38 @@ pub fn check_model(report: &mut Report, model: &SawyerModel) {
         [ARM_JOINTS.as_slice(), FINGER_JOINTS.as_slice()].concat(),
         "MuJoCo's joint order differs from the qpos handed to it"
     );
+    let mut unfolded_params = model.params().clone();
+    unfolded_params.physics.fold_fixed_links = false;
+    let unfolded = SawyerModel::with_params(unfolded_params)
+        .expect("the scene builds unfolded")
+        .build_nominal()
+        .bodies();
+    MassErrors::measure(&unfolded, &answer["masses"], &answer["inertials"])
+        .report(report, "URDF links, unfolded build");
+    let folded = model.build_nominal().bodies();
+    let fused = &answer["fused"];
+    MassErrors::measure(&folded, &fused["masses"], &fused["inertials"])
+        .report(report, "simulated bodies, fixed links folded");
+    let mut default = (Vec::new(), Vec::new());
+    for (name, mprops) in &unfolded {
+        let ours = f64::from(mprops.mass());
+        if let Some(m) = answer["default_masses"][name].as_f64()
+            && (m - ours).abs() > 1e-3 * m
+        {
+            default.0.push(format!("{name} {}", num(ours)));
+            default.1.push(num(m));
+        }
+    }
     let offset = Vector::from_array(model.params().gripper.site_offset);
-    let (mut mass_err, mut com_err, mut inertia_err) = (0.0f64, 0.0f64, 0.0f64);
     let (mut frame_err, mut angle_err, mut site_err) = (0.0f64, 0.0f64, 0.0f64);
-    let (mut total, mut links) = ((0.0f64, 0.0f64), 0);
-    let mut fused = (Vec::new(), Vec::new());
     for (c, q) in configs.iter().enumerate() {
         let mut scene = model.build_nominal();
         scene.set_arm_qpos(q);
         let theirs = &answer["configs"][c];
-        for (name, mprops, pose) in scene.links() {
+        for (name, pose) in scene.link_frames() {
             let body = &theirs[&name];
             frame_err = frame_err.max(position_error(pose.translation, &floats(&body["xpos"])));
             angle_err = angle_err.max(angle_error(pose.rotation, &body["xquat"]));
-            if c > 0 {
-                continue;
-            }
-            let (ours, m) = (
-                f64::from(mprops.mass()),
-                answer["masses"][&name].as_f64().expect("mass"),
-            );
-            mass_err = mass_err.max(if m > 0.0 { (ours - m).abs() / m } else { ours });
-            total = (total.0 + ours, total.1 + m);
-            links += 1;
-            if let Some(default) = answer["default_masses"][&name].as_f64()
-                && (default - ours).abs() > 1e-3 * default
-            {
-                fused.0.push(format!("{name} {}", num(ours)));
-                fused.1.push(num(default));
-            }
-            let inertial = &answer["inertials"][&name];
-            // A massless link has no centre of mass (MuJoCo puts it at the body's offset).
-            if m > 0.0 {
-                com_err = com_err.max(position_error(mprops.local_com, &floats(&inertial["ipos"])));
-            }
-            let tensor = mprops.reconstruct_inertia_matrix();
-            let reference: Vec<Vec<f64>> = inertial["inertia"]
-                .as_array()
-                .expect("3x3")
-                .iter()
-                .map(floats)
-                .collect();
-            let largest = reference
-                .iter()
-                .flatten()
-                .fold(0.0f64, |a, &b| a.max(b.abs()));
-            for (i, row) in reference.iter().enumerate() {
-                for (j, &r) in row.iter().enumerate() {
-                    let d = (f64::from(tensor.col(j)[i]) - r).abs();
-                    inertia_err = inertia_err.max(if largest > 0.0 { d / largest } else { d });
-                }
-            }
         }
         let hand = &theirs["hand"];
         site_err = site_err.max(position_error(
@@ -159,34 +237,6 @@ pub fn check_model(report: &mut Report, model: &SawyerModel) {
             site_err = site_err.max(position_error(*site, &p.to_array().map(f64::from)));
         }
     }
-    report.within(
-        "1 model",
-        format!("sawyer (URDF, {links} links): total mass, kg"),
-        total.0,
-        total.1,
-        1e-3 * total.1,
-    );
-    report.within(
-        "1 model",
-        "sawyer: max relative link-mass error (absolute for massless links)".into(),
-        mass_err,
-        0.0,
-        1e-3,
-    );
-    report.within(
-        "1 model",
-        "sawyer: max centre-of-mass error in the link frame (links with mass), m".into(),
-        com_err,
-        0.0,
-        1e-4,
-    );
-    report.within(
-        "1 model",
-        "sawyer: max inertia-tensor element error / the link's largest element".into(),
-        inertia_err,
-        0.0,
-        1e-3,
-    );
     report.within(
         "1 model",
         format!(
@@ -214,8 +264,8 @@ pub fn check_model(report: &mut Report, model: &SawyerModel) {
     report.side_by_side(
         "1 model",
         "sawyer: MuJoCo's default URDF import (fixed links fused into their parents, mass from collision geoms), bodies whose mass differs from mpdt's link of that name, kg".into(),
-        fused.0.join(", "),
-        fused.1.join(", "),
+        default.0.join(", "),
+        default.1.join(", "),
     );
 }
 

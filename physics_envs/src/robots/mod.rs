@@ -5,3 +5,4 @@ pub mod point_maze;
 pub mod robot_world;
 pub mod sawyer;
 pub mod soft_limit;
+pub mod urdf_fold;

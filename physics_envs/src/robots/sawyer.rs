@@ -31,6 +31,7 @@ use serde::Deserialize;
 
 use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::robots::robot_world::{RobotWorld, is_finite};
+use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, fold_fixed_links};
 use crate::{Fault, ProblemError};
 
 /// `[physics]` of the scene file.
@@ -49,6 +50,10 @@ pub struct ScenePhysics {
     /// `num_internal_pgs_iterations`, default 1): the mocap weld and the squeezed grasp are
     /// stiff coupled constraints on one multibody, and a single sweep leaves them unconverged.
     pub pgs_iterations: usize,
+    /// Fold the links on fixed joints (head, right_hand, hand, the pads) into their parents
+    /// before building the multibody (see [`crate::robots::urdf_fold`]): the same dynamics with
+    /// 10 links instead of 15.
+    pub fold_fixed_links: bool,
     /// Contact spring natural frequency, Hz.
     pub contact_hz: f32,
     /// Contact spring damping ratio.
@@ -221,7 +226,10 @@ pub struct HomeState {
 pub struct SawyerModel {
     params: SceneParams,
     robot: UrdfRobot,
+    /// The name of each link `robot` builds a body for, in its order.
     link_names: Vec<String>,
+    /// Every URDF link's frame on those bodies.
+    frames: Vec<LinkFrame>,
     joint_names: Vec<String>,
     home: HomeState,
 }
@@ -234,7 +242,7 @@ impl SawyerModel {
 
     /// The embedded URDF with scene parameters `params` (for calibration and tests).
     pub fn with_params(params: SceneParams) -> Result<Self, ProblemError> {
-        let (robot, urdf) =
+        let (mut robot, urdf) =
             load_urdf(SAWYER_URDF.1, &params).map_err(|message| ProblemError::Asset {
                 file: SAWYER_URDF.0.to_string(),
                 message,
@@ -242,12 +250,12 @@ impl SawyerModel {
         let link_names = robot
             .links
             .iter()
-            .map(|l| urdf.links[l.urdf_link_index].name.clone())
+            .map(|l| urdf.robot.links[l.urdf_link_index].name.clone())
             .collect::<Vec<_>>();
         let joint_names = robot
             .joints
             .iter()
-            .map(|j| urdf.joints[j.urdf_joint_index].name.clone())
+            .map(|j| urdf.robot.joints[j.urdf_joint_index].name.clone())
             .collect::<Vec<_>>();
         for name in ARM_JOINTS.iter().chain(&FINGER_JOINTS) {
             if !joint_names.iter().any(|j| j == name) {
@@ -257,18 +265,30 @@ impl SawyerModel {
                 });
             }
         }
-        for name in ["hand", "rightclaw", "leftclaw", "rightpad", "leftpad"] {
-            if !link_names.iter().any(|l| l == name) {
-                return Err(ProblemError::Asset {
-                    file: SAWYER_URDF.0.to_string(),
-                    message: format!("link '{name}' missing"),
-                });
+        let frame = |name: &str| {
+            urdf.frame(name).ok_or_else(|| ProblemError::Asset {
+                file: SAWYER_URDF.0.to_string(),
+                message: format!("link '{name}' missing"),
+            })
+        };
+        for name in ["hand", "rightclaw", "leftclaw"] {
+            frame(name)?;
+        }
+        for pad in ["rightpad", "leftpad"] {
+            let f = frame(pad)?;
+            let host = link_names
+                .iter()
+                .position(|l| *l == f.host)
+                .expect("a frame's host is a built link");
+            for c in &mut robot.links[host].colliders[f.colliders.clone()] {
+                c.collider.set_friction(params.friction.pad);
             }
         }
         let mut model = Self {
             params,
             robot,
             link_names,
+            frames: urdf.frames,
             joint_names,
             home: HomeState {
                 coords: Vec::new(),
@@ -347,27 +367,40 @@ impl SawyerModel {
             &mut world.multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
-        let link = |name: &str| {
-            let i = self
-                .link_names
+        let bodies: Vec<(String, RigidBodyHandle)> = self
+            .link_names
+            .iter()
+            .cloned()
+            .zip(handles.links.iter().map(|l| l.body))
+            .collect();
+        let frames: Vec<(String, BodyFrame)> = self
+            .frames
+            .iter()
+            .map(|f| {
+                let body = bodies
+                    .iter()
+                    .find(|(n, _)| *n == f.host)
+                    .expect("a frame's host is a built link")
+                    .1;
+                let offset = f.offset;
+                (f.name.clone(), BodyFrame { body, offset })
+            })
+            .collect();
+        let frame = |name: &str| {
+            frames
                 .iter()
-                .position(|l| l == name)
-                .expect("link checked at load");
-            handles.links[i].body
+                .find(|(n, _)| n == name)
+                .expect("link checked at load")
+                .1
         };
         let (hand, claws, pads) = (
-            link("hand"),
-            [link("rightclaw"), link("leftclaw")],
-            [link("rightpad"), link("leftpad")],
+            frame("hand"),
+            [frame("rightclaw").body, frame("leftclaw").body],
+            [frame("rightpad"), frame("leftpad")],
         );
-        for &pad in &pads {
-            for &c in world.bodies[pad].colliders().to_vec().iter() {
-                world.colliders[c].set_friction(p.friction.pad);
-            }
-        }
         let root = world
             .multibody_joints
-            .rigid_body_link(hand)
+            .rigid_body_link(hand.body)
             .expect("the hand is a multibody link")
             .multibody;
         let mb = world
@@ -465,34 +498,30 @@ impl SawyerModel {
 
         let [w, x, y, z] = p.mocap.quat;
         let rotation = Rotation::from_xyzw(x, y, z, w).normalize();
-        let hand_pose = *world.bodies[hand].position();
+        let hand_pose = *world.bodies[hand.body].position() * hand.offset;
         let mocap = world.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
                 .pose(Pose::from_parts(hand_pose.translation, rotation)),
         );
         let weld = FixedJointBuilder::new()
+            .local_frame2(hand.offset)
             .softness(SpringCoefficients::new(
                 p.mocap.weld_hz,
                 p.mocap.weld_damping_ratio,
             ))
             .build();
-        world.impulse_joints.insert(mocap, hand, weld, true);
+        world.impulse_joints.insert(mocap, hand.body, weld, true);
         // The mass properties now rather than at the first step (the same values), so that
         // `SawyerScene::links` reports them on a fresh scene.
         for (_, rb) in world.bodies.iter_mut() {
             rb.recompute_mass_properties_from_colliders(&world.colliders);
             rb.wake_up(true);
         }
-        let links = self
-            .link_names
-            .iter()
-            .cloned()
-            .zip(handles.links.iter().map(|l| l.body))
-            .collect();
         SawyerScene {
             world,
             multibody: root,
-            links,
+            bodies,
+            frames,
             arm,
             fingers,
             hand,
@@ -554,7 +583,15 @@ fn coords_of(mb: &Multibody) -> Vec<f32> {
     out
 }
 
-fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, urdf_rs::Robot), String> {
+/// Parses the URDF, folds its fixed links when `[physics] fold_fixed_links` asks, and builds the
+/// rapier bodies, colliders and joints.
+fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, FoldedRobot), String> {
+    let robot = urdf_rs::read_from_string(xml).map_err(|e| e.to_string())?;
+    let folded = if params.physics.fold_fixed_links {
+        fold_fixed_links(&robot)
+    } else {
+        FoldedRobot::unfolded(&robot)
+    };
     let options = UrdfLoaderOptions {
         make_roots_fixed: true,
         squeeze_empty_fixed_links: false,
@@ -564,22 +601,32 @@ fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, urdf_rs::Rob
         rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
         ..Default::default()
     };
-    UrdfRobot::from_str(xml, options, Path::new(".")).map_err(|e| e.to_string())
+    let built = UrdfRobot::from_robot(&folded.robot, options, Path::new("."));
+    Ok((built, folded))
+}
+
+/// A URDF link's frame on the body that carries it.
+#[derive(Debug, Clone, Copy)]
+struct BodyFrame {
+    body: RigidBodyHandle,
+    offset: Pose,
 }
 
 /// A built scene: one world with the arm, the mocap, the scenery and the puck.
 pub struct SawyerScene {
     world: PhysicsWorld,
     multibody: MultibodyIndex,
-    /// Every URDF link's name and body, in URDF order.
-    links: Vec<(String, RigidBodyHandle)>,
+    /// Each body's link name and handle, in URDF order.
+    bodies: Vec<(String, RigidBodyHandle)>,
+    /// Every URDF link's frame, in URDF order.
+    frames: Vec<(String, BodyFrame)>,
     /// (link id, DoF) of each arm hinge.
     arm: [(usize, usize); 7],
     /// (link id, DoF) of the right and left finger.
     fingers: [(usize, usize); 2],
-    hand: RigidBodyHandle,
+    hand: BodyFrame,
     claws: [RigidBodyHandle; 2],
-    pads: [RigidBodyHandle; 2],
+    pads: [BodyFrame; 2],
     mocap: RigidBodyHandle,
     puck: RigidBodyHandle,
     mocap_position: Vector,
@@ -628,26 +675,36 @@ impl SawyerScene {
         *self.world.bodies[h].position()
     }
 
-    /// Each URDF link's name, mass properties in its frame (mass, centre of mass, inertia) and
-    /// the world pose of its frame (MuJoCo's `xpos`/`xquat` for the link's body), in URDF
-    /// order: what a cross-check compares with MuJoCo's import of the same file.
-    pub fn links(&self) -> Vec<(String, MassProperties, Pose)> {
-        self.links
+    /// The world pose of a URDF link's frame on the body that carries it.
+    fn frame_pose(&self, f: BodyFrame) -> Pose {
+        self.pose(f.body) * f.offset
+    }
+
+    /// Each arm body's link name and mass properties in its frame (mass, centre of mass,
+    /// inertia), in URDF order: with `fold_fixed_links` a body carries its folded links' inertia
+    /// too. What a cross-check compares with MuJoCo's import of the same file.
+    pub fn bodies(&self) -> Vec<(String, MassProperties)> {
+        self.bodies
             .iter()
             .map(|(name, h)| {
                 let rb = &self.world.bodies[*h];
-                (
-                    name.clone(),
-                    rb.mass_properties().local_mprops,
-                    self.pose(*h),
-                )
+                (name.clone(), rb.mass_properties().local_mprops)
             })
             .collect()
     }
 
-    /// The `hand` body's position (Meta-World's `hand` xpos, obs[0:3]).
+    /// Every URDF link's name and the world pose of its frame (MuJoCo's `xpos`/`xquat` for the
+    /// link's body), in URDF order, folded or not.
+    pub fn link_frames(&self) -> Vec<(String, Pose)> {
+        self.frames
+            .iter()
+            .map(|(name, f)| (name.clone(), self.frame_pose(*f)))
+            .collect()
+    }
+
+    /// The `hand` frame's position (Meta-World's `hand` xpos, obs[0:3]).
     pub fn hand_position(&self) -> Vector {
-        self.pose(self.hand).translation
+        self.frame_pose(self.hand).translation
     }
 
     /// `rightEndEffector` and `leftEndEffector`.
@@ -664,7 +721,7 @@ impl SawyerScene {
 
     /// The pad bodies' positions: right, left.
     pub fn pad_positions(&self) -> [Vector; 2] {
-        self.pads.map(|p| self.pose(p).translation)
+        self.pads.map(|p| self.frame_pose(p).translation)
     }
 
     /// obs[3]: clip(‖right site − left site‖ / 0.1, 0, 1).
@@ -731,9 +788,10 @@ impl SawyerScene {
         // MuJoCo position actuators are explicit forces kp·(ctrl − q), evaluated once per
         // physics step; rapier's position motors are constraints that lose their force once a
         // contact blocks the finger, so the force is applied directly, as a pair on claw and
-        // hand. rapier keeps applied forces until they are reset.
-        let hand_rotation = *self.world.bodies[self.hand].rotation();
-        let axis = hand_rotation * Vector::Y;
+        // hand, the reaction at the hand frame's origin. rapier keeps applied forces until they
+        // are reset.
+        let hand = self.frame_pose(self.hand);
+        let axis = hand.rotation * Vector::Y;
         let mut on_hand = Vector::ZERO;
         for ((&claw, target), q) in self.claws.iter().zip([g, -g]).zip(q) {
             let f = axis * (kp * (target - q));
@@ -742,9 +800,9 @@ impl SawyerScene {
             body.add_force(f, true);
             on_hand -= f;
         }
-        let hand = &mut self.world.bodies[self.hand];
-        hand.reset_forces(false);
-        hand.add_force(on_hand, true);
+        let body = &mut self.world.bodies[self.hand.body];
+        body.reset_forces(false);
+        body.add_force_at_point(on_hand, hand.translation, true);
         for _ in 0..self.params.physics.frame_skip {
             self.world.step();
         }

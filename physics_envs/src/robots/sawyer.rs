@@ -14,8 +14,8 @@
 //! reference/env_facts.md §3; values in `assets/sawyer/scene.toml`.
 //!
 //! Deliberate deviations: one rapier step of 0.0125 s with 4 solver substeps stands in for
-//! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix once per step, which
-//! is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
+//! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix at every solver
+//! substep, which is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
 //! README "Sawyer physics"); the contact softness is rapier's default (60 Hz, ζ 10) because the
 //! spring MuJoCo's solref maps to lets the pads bounce off the puck; the puck is a 16-sided prism
 //! (see [`puck_collider`]); the reset starts from the arm pose Meta-World's reset ends in instead

@@ -57,7 +57,9 @@ impl MetaWorldExpert {
                 } else {
                     goal
                 };
-                let grip = if xy > 0.02 || (hand[2] - aim[2]).abs() > 0.10 {
+                // The grip tests the puck itself, not the offset aim point.
+                let xy_puck = ((hand[0] - puck[0]).powi(2) + (hand[1] - puck[1]).powi(2)).sqrt();
+                let grip = if xy_puck > 0.02 || (hand[2] - puck[2]).abs() > 0.10 {
                     0.0
                 } else {
                     0.6

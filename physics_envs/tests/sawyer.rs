@@ -6,6 +6,7 @@ use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
 use physics_envs::{Env, EnvOptions, Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::Vector;
 
 const URDF: &str = include_str!("../../assets/sawyer/sawyer.urdf");
 
@@ -36,6 +37,17 @@ fn urdf_fk(robot: &urdf_rs::Robot, q: &[f64; 7], link: &str) -> Isometry3<f64> {
         }
     }
     pose
+}
+
+/// One env step that moves the mocap by `gain`·(target − from), as a proportional policy does,
+/// with gripper command `grip`.
+fn steer(scene: &mut SawyerScene, from: Vector, target: [f32; 3], gain: f32, grip: f32) {
+    scene.move_mocap([
+        gain * (target[0] - from.x),
+        gain * (target[1] - from.y),
+        gain * (target[2] - from.z),
+    ]);
+    scene.step(grip).unwrap();
 }
 
 #[test]
@@ -73,12 +85,7 @@ fn forward_kinematics_matches_the_urdf_transforms() {
 fn hand_follows_the_mocap() {
     let model = SawyerModel::load().unwrap();
     let mut scene = model.build([0.0, 0.6, 0.02]);
-    assert!(
-        scene
-            .hand_position()
-            .distance(rapier3d::prelude::Vector::new(0.0, 0.6, 0.2))
-            < 0.01
-    );
+    assert!(scene.hand_position().distance(Vector::new(0.0, 0.6, 0.2)) < 0.01);
     assert!((scene.gripper_opening() - 1.0).abs() < 1e-3);
     for target in [
         [0.1, 0.85, 0.3],
@@ -88,12 +95,7 @@ fn hand_follows_the_mocap() {
     ] {
         for _ in 0..40 {
             let m = scene.mocap_position();
-            scene.move_mocap([
-                100.0 * (target[0] - m.x),
-                100.0 * (target[1] - m.y),
-                100.0 * (target[2] - m.z),
-            ]);
-            scene.step(-1.0).unwrap();
+            steer(&mut scene, m, target, 100.0, -1.0);
         }
         for _ in 0..40 {
             scene.step(-1.0).unwrap();
@@ -113,15 +115,10 @@ fn hand_follows_the_mocap() {
 fn gripper_holds_the_puck_while_lifting() {
     let model = SawyerModel::load().unwrap();
     let mut scene = model.build([0.0, 0.6, 0.02]);
-    let go = |scene: &mut physics_envs::robots::sawyer::SawyerScene, t: [f32; 3], grip, n| {
+    let go = |scene: &mut SawyerScene, t: [f32; 3], grip, n| {
         for _ in 0..n {
             let h = scene.hand_position();
-            scene.move_mocap([
-                10.0 * (t[0] - h.x),
-                10.0 * (t[1] - h.y),
-                10.0 * (t[2] - h.z),
-            ]);
-            scene.step(grip).unwrap();
+            steer(scene, h, t, 10.0, grip);
         }
     };
     go(&mut scene, [0.0, 0.6, 0.12], -1.0, 60);
@@ -189,12 +186,7 @@ fn folding_fixed_links_keeps_the_dynamics() {
         for _ in 0..40 {
             for s in [&mut a, &mut b] {
                 let h = s.hand_position();
-                s.move_mocap([
-                    10.0 * (t[0] - h.x),
-                    10.0 * (t[1] - h.y),
-                    10.0 * (t[2] - h.z),
-                ]);
-                s.step(-1.0).unwrap();
+                steer(s, h, t, 10.0, -1.0);
             }
             let g = gap(&a, &b);
             assert!(g < 1e-4, "towards {t:?}: the builds are {g} m apart");

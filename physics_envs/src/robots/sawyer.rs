@@ -3,11 +3,11 @@
 //!
 //! | | |
 //! |---|---|
-//! | arm | `assets/sawyer/sawyer.urdf` via rapier3d-urdf, fixed base; 7 hinges (damping 10, armature 0.001) |
+//! | arm | `assets/sawyer/sawyer.urdf` via rapier3d-urdf, fixed base, the fixed links folded into their parents ([`crate::robots::urdf_fold`]); 7 hinges (damping 10, armature 0.001) |
 //! | hand control | a kinematic `mocap` body welded to `hand` by a fixed joint with softness 8.4 Hz (MuJoCo's solref 0.02); on a multibody link rapier applies it to the position correction only |
 //! | gripper | slide joints `r_close` / `l_close`, force = 400·(ctrl − q), armature 100, damping 1000 |
 //! | contacts | gripper base, claws and pads against table, walls and puck; Max friction combine |
-//! | timestep | 0.0025 s, 5 physics steps per env step |
+//! | timestep | one rapier step of 0.0125 s per env step, 4 solver substeps of 6 Gauss-Seidel sweeps (Meta-World: 5 steps of 0.0025 s) |
 //!
 //! Source: Meta-World `objects/assets/xyz_base.xml`, `scene/basic_scene.xml`,
 //! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`) via

@@ -2,7 +2,7 @@
 //!
 //! A dataset directory holds one D4RL-style `.npz` per task (`observations`, `actions`,
 //! `rewards`, `terminals`, `timeouts`), a small prompt set per task for Trajectory-DT, and a
-//! `manifest.json` with provenance, return statistics and checksums. [`generate`] writes one
+//! `manifest.json` with provenance, return statistics and checksums. [`generate()`] writes one
 //! atomically; [`Dataset::open`] reads it back and verifies every file it loads.
 
 pub mod dataset;

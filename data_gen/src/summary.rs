@@ -208,7 +208,7 @@ fn open_datasets(root: &Path) -> Result<Vec<(Quality, Dataset)>, DataError> {
     Ok(found)
 }
 
-/// Summarises the datasets under `root` (see [`open_datasets`] for which): reads every
+/// Summarises the datasets under `root` (see `open_datasets` for which): reads every
 /// manifest, checks they describe the same problem and tasks, and measures the expert's
 /// behaviour from its verified `.npz` files.
 pub fn summarize(root: &Path) -> Result<DataSummary, DataError> {

@@ -1,7 +1,7 @@
 //! Zero-shot evaluation: batched rollouts of a policy, normalised scores, learning curves,
 //! tables, plots and reports.
 //!
-//! Flow: [`rollout`] runs a [`BatchPolicy`] on a problem's tasks and gives a [`RolloutOutput`];
+//! Flow: [`rollout()`] runs a [`BatchPolicy`] on a problem's tasks and gives a [`RolloutOutput`];
 //! [`EvalResults::new`] scores it into a run's `results.json`; runs' results are gathered in a
 //! [`StudyResults`]; [`ScoreTable`], [`LearningCurvePlot`] (from [`Curve`]s read from
 //! `metrics.jsonl`) and [`Report`] turn stored scores into the paper's tables and figures.

@@ -108,7 +108,7 @@ pub struct EvalResults {
 }
 
 impl EvalResults {
-    /// Scores a rollout. `tasks` are the inputs given to [`crate::rollout`]; every outcome must
+    /// Scores a rollout. `tasks` are the inputs given to [`crate::rollout()`]; every outcome must
     /// have its task there, and all tasks must be of one split.
     pub fn new(output: &RolloutOutput, tasks: &[EvalTask]) -> Result<Self, EvalError> {
         let first = output

@@ -4,7 +4,7 @@
 //! reference/env_facts.md §4–6. Each policy picks a target point from the hand and puck
 //! positions in the observation, moves the hand towards it with a proportional gain (the env
 //! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
-//! (obs[36:39] = 0), so the policies read it from the privileged state, as the issue demands
+//! (`obs[36:39]` = 0), so the policies read it from the privileged state, as the issue demands
 //! and as Meta-World's policies would from a goal-visible observation.
 
 use physics_envs::Privileged;

@@ -18,7 +18,7 @@
 //! substep, which is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
 //! README "Sawyer physics"); the contact softness is rapier's default (60 Hz, ζ 10) because the
 //! spring MuJoCo's solref maps to lets the pads bounce off the puck; the puck is a 16-sided prism
-//! (see [`puck_collider`]); the reset starts from the arm pose Meta-World's reset ends in instead
+//! (see `puck_collider`); the reset starts from the arm pose Meta-World's reset ends in instead
 //! of the straight arm (see `scene.toml`), and the result of that reset, identical for every
 //! task because Meta-World has no reset noise, is computed once per model ([`SawyerModel::home`]);
 //! rapier has no torsional friction, so condim 4 acts as condim 3.
@@ -702,7 +702,7 @@ impl SawyerScene {
             .collect()
     }
 
-    /// The `hand` frame's position (Meta-World's `hand` xpos, obs[0:3]).
+    /// The `hand` frame's position (Meta-World's `hand` xpos, `obs[0:3]`).
     pub fn hand_position(&self) -> Vector {
         self.frame_pose(self.hand).translation
     }
@@ -724,7 +724,7 @@ impl SawyerScene {
         self.pads.map(|p| self.frame_pose(p).translation)
     }
 
-    /// obs[3]: clip(‖right site − left site‖ / 0.1, 0, 1).
+    /// `obs[3]`: clip(‖right site − left site‖ / 0.1, 0, 1).
     pub fn gripper_opening(&self) -> f32 {
         let [r, l] = self.finger_sites();
         (r.distance(l) / self.params.gripper.opening_scale).clamp(0.0, 1.0)

@@ -37,7 +37,7 @@ pub fn hamacher_product(a: f32, b: f32) -> f32 {
 /// What the caging rewards read from the scene.
 #[derive(Debug, Clone, Copy)]
 pub struct CagingInput {
-    /// Gripper command a[3].
+    /// Gripper command `a[3]`.
     pub grip: f32,
     /// Object position now.
     pub obj: Vector,

@@ -4,7 +4,7 @@
 //! | | |
 //! |---|---|
 //! | observation (39) | hand xyz, gripper opening, puck xyz, puck quaternion (x, y, z, w), 7 zeros; the same 18 of the previous step; goal zeros (ML1 is partially observable) |
-//! | action (4) | Δmocap = clip(a[:3], −1, 1)/100, gripper a[3] (+1 closes) |
+//! | action (4) | Δmocap = clip(`a[:3]`, −1, 1)/100, gripper `a[3]` (+1 closes) |
 //! | reward | reach: 10·tolerance(‖tcp − goal‖, 0.05); push and pick-place: caging, in-place and grasp terms, 10 in the goal region |
 //! | success | reach, push: distance ≤ 0.05; pick-place: ‖puck − goal‖ ≤ 0.07; counted at any step |
 //! | reset | the home state of [`SawyerModel::home`], puck at the task's object position; no noise |
@@ -84,10 +84,10 @@ const TARGET_RADIUS: f32 = 0.05;
 /// cross-check fills it from Meta-World's own transitions.
 #[derive(Debug, Clone, Copy)]
 pub struct RewardInput {
-    /// The caging quantities: a[3], the object, the tool centre and the pads (left, right),
+    /// The caging quantities: `a[3]`, the object, the tool centre and the pads (left, right),
     /// now and at reset.
     pub caging: CagingInput,
-    /// obs[3], the gripper opening.
+    /// `obs[3]`, the gripper opening.
     pub opening: f32,
     /// The goal.
     pub target: Vector,

@@ -6,6 +6,7 @@
 //! the success test on top. [`VecEnv`] steps many environments on all cores.
 
 pub mod assets;
+pub mod bench;
 pub mod delayed_reward;
 pub mod env;
 pub mod error;

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 use data_gen::{Dataset, GenConfig, Quality, generate};
-use physics_envs::{EnvOptions, Split, VecEnv, problem};
+use physics_envs::{Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
@@ -121,54 +121,13 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
 fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.threads >= 1, "--threads must be at least 1");
     let p = problem(&args.env)?;
-    let act_dim = p.spec().act_dim;
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let (envs, seconds, steps) = if args.threads == 1 {
-        let mut env = p.make_env(0, EnvOptions::default())?;
-        let mut action = vec![0.0f32; act_dim];
-        env.reset(0);
-        let start = Instant::now();
-        for i in 0..args.steps {
-            action
-                .iter_mut()
-                .for_each(|a| *a = rng.random_range(-1.0..1.0));
-            if env.step(&action)?.done() {
-                env.reset(i as u64);
-            }
-        }
-        (1, start.elapsed().as_secs_f64(), args.steps)
+    let measured = if args.threads == 1 {
+        physics_envs::bench::single(p.as_ref(), args.steps, 0)?
     } else {
-        let n = args.envs.unwrap_or(32 * args.threads);
-        let tasks = p.spec().tasks.len();
-        let made = (0..n)
-            .map(|i| p.make_env(i % tasks, EnvOptions::default()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(args.threads)
-            .build()?;
-        let rounds = args.steps.div_ceil(n);
-        let mut actions = vec![0.0f32; n * act_dim];
-        let active = vec![true; n];
-        let (seconds, steps) = pool.install(|| -> anyhow::Result<(f64, usize)> {
-            let mut venv = VecEnv::new(made);
-            let seeds: Vec<u64> = (0..n as u64).collect();
-            venv.reset(&seeds);
-            let start = Instant::now();
-            for round in 0..rounds {
-                actions
-                    .iter_mut()
-                    .for_each(|a| *a = rng.random_range(-1.0..1.0));
-                let results = venv.step(&actions, &active);
-                for (i, r) in results.into_iter().enumerate() {
-                    if r.expect("all envs active")?.done() {
-                        venv.reset_one(i, (round * n + i) as u64);
-                    }
-                }
-            }
-            Ok((start.elapsed().as_secs_f64(), rounds * n))
-        })?;
-        (n, seconds, steps)
+        let envs = args.envs.unwrap_or(32 * args.threads);
+        physics_envs::bench::vectorized(p.as_ref(), args.steps, envs, args.threads, 0)?
     };
+    let (envs, seconds, steps) = (measured.envs, measured.seconds, measured.steps);
     let rate = steps as f64 / seconds;
     let record = json!({"env": args.env, "threads": args.threads, "envs": envs, "steps": steps, "seconds": seconds, "steps_per_sec": rate.round()});
     if args.json {

@@ -1,0 +1,37 @@
+//! `cargo bench -p physics_envs`: env steps per second under uniform random actions for every
+//! implemented problem, one thread and a 2-thread VecEnv, one JSON line per result (the same
+//! loops as `mpdt bench env`). Set `MPDT_BENCH_STEPS` to change the steps timed (default 100 000).
+
+use physics_envs::{PROBLEM_IDS, ProblemError, bench, problem};
+use serde_json::json;
+
+fn main() {
+    let steps = std::env::var("MPDT_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100_000);
+    for id in PROBLEM_IDS {
+        let p = match problem(id) {
+            Ok(p) => p,
+            Err(ProblemError::NotImplemented { .. }) => continue,
+            Err(e) => panic!("{id}: {e}"),
+        };
+        for threads in [1, 2] {
+            let measured = if threads == 1 {
+                bench::single(p.as_ref(), steps, 0)
+            } else {
+                bench::vectorized(p.as_ref(), steps, 32 * threads, threads, 0)
+            }
+            .unwrap_or_else(|e| panic!("{id}: {e}"));
+            let record = json!({
+                "env": id,
+                "threads": threads,
+                "envs": measured.envs,
+                "steps": measured.steps,
+                "seconds": measured.seconds,
+                "steps_per_sec": measured.steps_per_sec().round(),
+            });
+            println!("{record}");
+        }
+    }
+}

@@ -1,0 +1,109 @@
+//! Environment throughput under uniform random actions in [−1, 1]: what `mpdt bench env` prints
+//! and `cargo bench -p physics_envs` runs for every implemented problem. Benchmarks, not tests:
+//! the README's env-steps/s figures come from here.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::{EnvError, EnvOptions, Problem, ProblemError, VecEnv};
+
+/// One measurement: `steps` environment steps over `envs` environments in `seconds`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Throughput {
+    /// Environments stepped.
+    pub envs: usize,
+    /// Environment steps timed (all environments together).
+    pub steps: usize,
+    /// Wall time of the timed loop, s.
+    pub seconds: f64,
+}
+
+impl Throughput {
+    /// Environment steps per second.
+    pub fn steps_per_sec(&self) -> f64 {
+        self.steps as f64 / self.seconds
+    }
+}
+
+/// Why a measurement could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The problem could not build an environment.
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    /// A step failed.
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    /// The thread pool could not be built.
+    #[error("rayon thread pool: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+}
+
+/// `steps` steps of one environment of task 0 on the calling thread, reset whenever an episode
+/// ends; the actions come from a ChaCha8 stream seeded with `seed`.
+pub fn single(problem: &dyn Problem, steps: usize, seed: u64) -> Result<Throughput, BenchError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut env = problem.make_env(0, EnvOptions::default())?;
+    let mut action = vec![0.0f32; problem.spec().act_dim];
+    env.reset(0);
+    let start = Instant::now();
+    for i in 0..steps {
+        action
+            .iter_mut()
+            .for_each(|a| *a = rng.random_range(-1.0..1.0));
+        if env.step(&action)?.done() {
+            env.reset(i as u64);
+        }
+    }
+    Ok(Throughput {
+        envs: 1,
+        steps,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// At least `steps` steps of a [`VecEnv`] of `envs` environments (tasks round-robin) on a pool
+/// of `threads` threads, in whole rounds of one step per environment.
+pub fn vectorized(
+    problem: &dyn Problem,
+    steps: usize,
+    envs: usize,
+    threads: usize,
+    seed: u64,
+) -> Result<Throughput, BenchError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let tasks = problem.spec().tasks.len();
+    let made = (0..envs)
+        .map(|i| problem.make_env(i % tasks, EnvOptions::default()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let rounds = steps.div_ceil(envs);
+    let mut actions = vec![0.0f32; envs * problem.spec().act_dim];
+    let active = vec![true; envs];
+    pool.install(|| {
+        let mut venv = VecEnv::new(made);
+        let seeds: Vec<u64> = (0..envs as u64).collect();
+        venv.reset(&seeds);
+        let start = Instant::now();
+        for round in 0..rounds {
+            actions
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0..1.0));
+            let results = venv.step(&actions, &active);
+            for (i, r) in results.into_iter().enumerate() {
+                if r.expect("every env is active")?.done() {
+                    venv.reset_one(i, (round * envs + i) as u64);
+                }
+            }
+        }
+        Ok(Throughput {
+            envs,
+            steps: rounds * envs,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    })
+}

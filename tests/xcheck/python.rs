@@ -88,7 +88,9 @@ fn script_job(script: &str, name: &str, job: &Value) -> Value {
     );
     std::fs::write(&input, job.to_string()).expect("write the job file");
     run(
+        // MuJoCo writes its warning log (MUJOCO_LOG.TXT) to the working directory.
         Command::new(python())
+            .current_dir(&dir)
             .arg(here().join(script))
             .arg(&input)
             .arg(&output),

@@ -2,12 +2,17 @@
 //! gripper-opening curve under a constant close command, the hand's lag behind a mocap moving
 //! at 1 cm per step, the steady-state tracking error and the hand height at the mocap's floor.
 //!
-//! `cargo run --release -p physics_envs --example sawyer_calibration`
+//! `cargo run --release -p physics_envs --example sawyer_calibration [-- PROBLEM]`: with a
+//! problem id, under that problem's `[solver.<id>]` settings (e.g. `ml1-reach`).
 
-use physics_envs::robots::sawyer::SawyerModel;
+use physics_envs::robots::sawyer::{SawyerModel, SceneParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let model = SawyerModel::load()?;
+    let mut params = SceneParams::load()?;
+    if let Some(problem) = std::env::args().nth(1) {
+        params = params.for_problem(&problem);
+    }
+    let model = SawyerModel::with_params(params)?;
     let puck = model.params().puck.position;
 
     let mut scene = model.build(puck);

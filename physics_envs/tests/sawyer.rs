@@ -80,10 +80,22 @@ fn forward_kinematics_matches_the_urdf_transforms() {
 }
 
 /// The reset puts the hand at Meta-World's hand_init with the fingers open, and the hand then
-/// follows the mocap to within 1 cm once it stops, anywhere in the tasks' workspace.
+/// follows the mocap to within 1 cm once it stops, anywhere in the tasks' workspace: with the
+/// grasping problems' solver and with reach's own (`[solver.ml1-reach]`).
 #[test]
 fn hand_follows_the_mocap() {
-    let model = SawyerModel::load().unwrap();
+    let grasping = SawyerModel::load().unwrap();
+    let reach = Ml1::load(Ml1Kind::Reach).unwrap();
+    assert_ne!(
+        reach.model().params().physics,
+        grasping.params().physics,
+        "reach runs its own solver settings"
+    );
+    assert_hand_follows(&grasping);
+    assert_hand_follows(reach.model());
+}
+
+fn assert_hand_follows(model: &SawyerModel) {
     let mut scene = model.build([0.0, 0.6, 0.02]);
     assert!(scene.hand_position().distance(Vector::new(0.0, 0.6, 0.2)) < 0.01);
     assert!((scene.gripper_opening() - 1.0).abs() < 1e-3);

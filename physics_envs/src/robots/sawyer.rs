@@ -7,7 +7,7 @@
 //! | hand control | a kinematic `mocap` body welded to `hand` by a fixed joint with softness 8.4 Hz (MuJoCo's solref 0.02); on a multibody link rapier applies it to the position correction only |
 //! | gripper | slide joints `r_close` / `l_close`, force = 400·(ctrl − q), armature 100, damping 1000 |
 //! | contacts | gripper base, claws and pads against table, walls and puck; Max friction combine |
-//! | timestep | one rapier step of 0.0125 s per env step, 4 solver substeps of 6 Gauss-Seidel sweeps (Meta-World: 5 steps of 0.0025 s) |
+//! | timestep | one rapier step of 0.0125 s per env step, 4 solver substeps of 6 Gauss-Seidel sweeps; a problem may set its own ([`SolverSettings`]: ML1-Reach 1 of 16) (Meta-World: 5 steps of 0.0025 s) |
 //!
 //! Source: Meta-World `objects/assets/xyz_base.xml`, `scene/basic_scene.xml`,
 //! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`) via
@@ -23,6 +23,7 @@
 //! task because Meta-World has no reset noise, is computed once per model ([`SawyerModel::home`]);
 //! rapier has no torsional friction, so condim 4 acts as condim 3.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use rapier3d::prelude::*;
@@ -156,12 +157,26 @@ pub struct PuckParams {
     pub position: [f32; 3],
 }
 
+/// `[solver.<problem id>]`: one problem's solver budget, in place of `[physics]`'s. The
+/// substeps are the cost of a step and only the grasp needs them (README "Sawyer physics").
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// rapier solver iterations per physics step.
+    pub solver_iterations: usize,
+    /// Projected Gauss-Seidel iterations in each solver iteration.
+    pub pgs_iterations: usize,
+}
+
 /// The whole scene file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneParams {
     /// Physics settings.
     pub physics: ScenePhysics,
+    /// Per-problem solver settings, keyed by problem id.
+    #[serde(default)]
+    pub solver: BTreeMap<String, SolverSettings>,
     /// Arm joints.
     pub arm: ArmParams,
     /// Mocap weld.
@@ -184,6 +199,15 @@ impl SceneParams {
     /// Parses the embedded `assets/sawyer/scene.toml`.
     pub fn load() -> Result<Self, ProblemError> {
         parse_toml(SAWYER_SCENE)
+    }
+
+    /// These parameters with `problem`'s `[solver.<id>]` settings, where the file has them.
+    pub fn for_problem(mut self, problem: &str) -> Self {
+        if let Some(s) = self.solver.get(problem) {
+            self.physics.solver_iterations = s.solver_iterations;
+            self.physics.pgs_iterations = s.pgs_iterations;
+        }
+        self
     }
 }
 

@@ -9,6 +9,7 @@
 //! | success | reach, push: distance ≤ 0.05; pick-place: ‖puck − goal‖ ≤ 0.07; counted at any step |
 //! | reset | the home state of [`SawyerModel::home`], puck at the task's object position; no noise |
 //! | termination | never; 500-step time limit |
+//! | physics | the Sawyer scene with the problem's `[solver.<id>]` settings where `scene.toml` has them (reach: one substep of 16 sweeps; it never grasps) |
 //!
 //! Source: Meta-World v2 `sawyer_xyz_env.py` (`_get_obs`, `step`), `sawyer_reach_v2.py`,
 //! `sawyer_push_v2.py`, `sawyer_pick_place_v2.py` via reference/env_facts.md §3–7. The reset
@@ -20,9 +21,9 @@ use std::sync::Arc;
 use rapier3d::prelude::Vector;
 use serde::Deserialize;
 
-use crate::assets::{ML1_TASKS, parse_toml};
+use crate::assets::{ML1_TASKS, SAWYER_SCENE, parse_toml};
 use crate::env::validate_action;
-use crate::robots::sawyer::{SawyerModel, SawyerScene};
+use crate::robots::sawyer::{SawyerModel, SawyerScene, SceneParams};
 use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
 };
@@ -50,6 +51,9 @@ pub enum Ml1Kind {
 }
 
 impl Ml1Kind {
+    /// Every ML1 problem.
+    pub const ALL: [Ml1Kind; 3] = [Ml1Kind::Reach, Ml1Kind::Push, Ml1Kind::PickPlace];
+
     /// The registry id.
     pub fn id(self) -> &'static str {
         match self {
@@ -196,6 +200,24 @@ fn within(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> bool {
     (0..3).all(|k| p[k] >= lo[k] - RANGE_SLACK && p[k] <= hi[k] + RANGE_SLACK)
 }
 
+/// Every `[solver.<id>]` of the scene file names an ML1 problem.
+fn check_solver_keys(params: &SceneParams) -> Result<(), ProblemError> {
+    match params
+        .solver
+        .keys()
+        .find(|id| !Ml1Kind::ALL.iter().any(|k| k.id() == *id))
+    {
+        Some(id) => Err(ProblemError::Asset {
+            file: SAWYER_SCENE.0.to_string(),
+            message: format!(
+                "[solver.{id}] names no ML1 problem (expected one of {})",
+                Ml1Kind::ALL.map(Ml1Kind::id).join(", ")
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// One ML1 problem: the Sawyer scene, its 50 tasks and the reward of its kind.
 pub struct Ml1 {
     kind: Ml1Kind,
@@ -214,7 +236,9 @@ impl Ml1 {
             file: ML1_TASKS.0.to_string(),
             message,
         };
-        let model = Arc::new(SawyerModel::load()?);
+        let params = SceneParams::load()?;
+        check_solver_keys(&params)?;
+        let model = Arc::new(SawyerModel::with_params(params.for_problem(kind.id()))?);
         let r = &file.ranges;
         let mut objects = Vec::new();
         let mut goals = Vec::new();
@@ -467,5 +491,23 @@ impl Env for Ml1Env {
             qvel: scene.puck_velocity().to_array().to_vec(),
             goal: self.target.to_array().to_vec(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_solver_table_must_name_an_ml1_problem() {
+        let mut params = SceneParams::load().unwrap();
+        check_solver_keys(&params).unwrap();
+        let reach = params.solver["ml1-reach"];
+        params.solver.insert("ml1-reech".into(), reach);
+        let message = check_solver_keys(&params).unwrap_err().to_string();
+        assert!(
+            message.contains("scene.toml") && message.contains("[solver.ml1-reech]"),
+            "{message}"
+        );
     }
 }

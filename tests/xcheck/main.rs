@@ -699,7 +699,7 @@ fn main_checks() -> Report {
             healthy_z: Some([0.2, 1.0]),
         },
     );
-    sawyer::check_dynamics(&mut report, &ml1[0]);
+    sawyer::check_dynamics(&mut report, &ml1);
     sawyer::check_experts(&mut report, &ml1);
     check_datasets(&mut report);
     check_dt_parity(&mut report);

@@ -1,6 +1,7 @@
 //! The Sawyer rows: `assets/sawyer/sawyer.urdf` in MuJoCo's URDF import (check 1), mpdt's ML1
 //! rewards on Meta-World v3's own transitions (check 2), open-loop action sequences on mpdt's
-//! reach env and reach-v3 (check 3), and the scripted experts on both simulators with the same
+//! reach and pick-place envs and Meta-World's (check 3: the two solver settings of
+//! `scene.toml`), and the scripted experts on both simulators with the same
 //! task positions (check 4). The Meta-World side is
 //! `metaworld_side.py`.
 
@@ -553,11 +554,22 @@ fn obs_error(ours: &Rollout, theirs: &Rollout, t: usize, range: std::ops::Range<
         .fold(0.0, f64::max)
 }
 
-/// Check 3 for the Sawyer: mpdt's reach env on rapier and Meta-World's reach-v3 on MuJoCo with
-/// the same task, from reset, under the same open-loop action sequences: a constant close
-/// command (the gripper opening obs[3]), a constant +x push with the gripper open (the hand's
-/// lag behind the mocap weld), and 100 uniform random actions (the hand and the puck).
-pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
+/// Check 3 for the Sawyer, on reach (one substep) and pick-place (the grasping problems' 4 × 6;
+/// push shares it): see [`dynamics_rows`].
+pub fn check_dynamics(report: &mut Report, problems: &[Ml1]) {
+    for (problem, (kind, env, _)) in problems.iter().zip(PROBLEMS) {
+        if kind != Ml1Kind::Push {
+            dynamics_rows(report, problem, env);
+        }
+    }
+}
+
+/// One of mpdt's ML1 envs on rapier (under its problem's solver settings) and Meta-World's
+/// `env` on MuJoCo with the same task, from reset, under the same open-loop action sequences:
+/// a constant close command (the gripper opening obs[3]), a constant +x push with the gripper
+/// open (the hand's lag behind the mocap weld), and 100 uniform random actions (the hand and
+/// the puck).
+fn dynamics_rows(report: &mut Report, problem: &Ml1, env: &str) {
     const TASK: usize = 0;
     const CLOSE_STEPS: [usize; 6] = [1, 2, 3, 5, 10, 15];
     const LAG_STEPS: usize = 40;
@@ -571,13 +583,14 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
             .collect(),
     ];
     let answer = python::metaworld_job(
-        "reach-v3-actions",
-        &json!({"kind": "actions", "env": PROBLEMS[0].1, "tasks": [rand_vec(reach, TASK)],
+        &format!("{env}-actions"),
+        &json!({"kind": "actions", "env": env, "tasks": [rand_vec(problem, TASK)],
                 "sequences": sequences}),
     );
+    let id = problem.spec().id.as_str();
     let [close, lag, replay] = std::array::from_fn(|i| {
         (
-            Rollout::ours(reach, TASK, &sequences[i]),
+            Rollout::ours(problem, TASK, &sequences[i]),
             Rollout::theirs(&answer["sequences"][i]),
         )
     });
@@ -592,7 +605,7 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
     report.side_by_side(
         "3 dynamics",
         format!(
-            "sawyer (reach task {TASK}): hand position obs[0:3] right after reset, m (max coordinate difference {})",
+            "sawyer ({id} task {TASK}): hand position obs[0:3] right after reset, m (max coordinate difference {})",
             num(obs_error(&close.0, &close.1, 0, 0..3))
         ),
         hand(&close.0),
@@ -608,7 +621,7 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
         report.within(
             "3 dynamics",
             format!(
-                "sawyer: gripper opening obs[3] after {t} steps of action [0, 0, 0, 1] from reset"
+                "sawyer ({id}): gripper opening obs[3] after {t} steps of action [0, 0, 0, 1] from reset"
             ),
             close.0.obs[t - 1][3],
             close.1.obs[t - 1][3],
@@ -622,7 +635,7 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
     };
     report.side_by_side(
         "3 dynamics",
-        format!("sawyer: hand − mocap after {LAG_STEPS} steps of action [1, 0, 0, −1] from reset: x / |y| / |z|, m"),
+        format!("sawyer ({id}): hand − mocap after {LAG_STEPS} steps of action [1, 0, 0, −1] from reset: x / |y| / |z|, m"),
         lag_row(&lag.0),
         lag_row(&lag.1),
     );
@@ -634,7 +647,7 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
     report.side_by_side(
         "3 dynamics",
         format!(
-            "sawyer: open-loop replay of {} uniform random actions from reset, max hand-coordinate difference after {} steps, m",
+            "sawyer ({id}): open-loop replay of {} uniform random actions from reset, max hand-coordinate difference after {} steps, m",
             REPLAY_STEPS[3],
             REPLAY_STEPS.map(|t| t.to_string()).join(" / ")
         ),
@@ -644,7 +657,7 @@ pub fn check_dynamics(report: &mut Report, reach: &Ml1) {
     report.side_by_side(
         "3 dynamics",
         format!(
-            "sawyer: the same replay, max puck-coordinate difference after {} steps, m (puck moved {} in mpdt, {} in Meta-World)",
+            "sawyer ({id}): the same replay, max puck-coordinate difference after {} steps, m (puck moved {} in mpdt, {} in Meta-World)",
             REPLAY_STEPS[3],
             num(displacement(&replay.0)),
             num(displacement(&replay.1))

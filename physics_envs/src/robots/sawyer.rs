@@ -16,7 +16,8 @@
 //! Deliberate deviations: one rapier step of 0.0125 s with 4 solver substeps stands in for
 //! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix at every solver
 //! substep, which is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
-//! README "Sawyer physics"); the contact softness is rapier's default (60 Hz, ζ 10) because the
+//! README "Sawyer physics"), and a problem that never grasps may take one substep
+//! ([`SolverSettings`]: ML1-Reach); the contact softness is rapier's default (60 Hz, ζ 10) because the
 //! spring MuJoCo's solref maps to lets the pads bounce off the puck; the puck is a 16-sided prism
 //! (see `puck_collider`); the reset starts from the arm pose Meta-World's reset ends in instead
 //! of the straight arm (see `scene.toml`), and the result of that reset, identical for every

@@ -242,7 +242,7 @@ fn a_finger_integrates_its_actuator_force() {
 
 #[test]
 fn ml1_tasks_splits_and_observations() {
-    for kind in [Ml1Kind::Reach, Ml1Kind::Push, Ml1Kind::PickPlace] {
+    for kind in Ml1Kind::ALL {
         let p = problem(kind.id()).unwrap();
         let spec = p.spec();
         assert_eq!((spec.obs_dim, spec.act_dim, spec.task_dim), (39, 4, 3));

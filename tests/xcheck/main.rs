@@ -662,7 +662,7 @@ fn main_checks() -> Report {
         "assets/cheetah_vel/half_cheetah.xml",
     );
     check_model(&mut report, "ant", ant.model(), "assets/ant_dir/ant.xml");
-    let ml1: Vec<Ml1> = [Ml1Kind::Reach, Ml1Kind::Push, Ml1Kind::PickPlace]
+    let ml1: Vec<Ml1> = Ml1Kind::ALL
         .into_iter()
         .map(|kind| Ml1::load(kind).unwrap())
         .collect();

@@ -3,7 +3,6 @@
 //! loops as `mpdt bench env`). Set `MPDT_BENCH_STEPS` to change the steps timed (default 100 000).
 
 use physics_envs::{PROBLEM_IDS, ProblemError, bench, problem};
-use serde_json::json;
 
 fn main() {
     let steps = std::env::var("MPDT_BENCH_STEPS")
@@ -17,21 +16,12 @@ fn main() {
             Err(e) => panic!("{id}: {e}"),
         };
         for threads in [1, 2] {
-            let measured = if threads == 1 {
-                bench::single(p.as_ref(), steps, 0)
-            } else {
-                bench::vectorized(p.as_ref(), steps, 32 * threads, threads, 0)
-            }
-            .unwrap_or_else(|e| panic!("{id}: {e}"));
-            let record = json!({
-                "env": id,
-                "threads": threads,
-                "envs": measured.envs,
-                "steps": measured.steps,
-                "seconds": measured.seconds,
-                "steps_per_sec": measured.steps_per_sec().round(),
-            });
-            println!("{record}");
+            let measured = bench::run(p.as_ref(), steps, threads, None, 0)
+                .unwrap_or_else(|e| panic!("{id}: {e}"));
+            println!(
+                "{}",
+                serde_json::to_string(&measured).expect("a record serialises")
+            );
         }
     }
 }

@@ -6,24 +6,65 @@ use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
 
 use crate::{EnvError, EnvOptions, Problem, ProblemError, VecEnv};
 
-/// One measurement: `steps` environment steps over `envs` environments in `seconds`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Environments per thread of the VecEnv when the caller names no count.
+pub const ENVS_PER_THREAD: usize = 32;
+
+/// One measurement, as the JSON line `mpdt bench env --json` and `cargo bench` print: `steps`
+/// environment steps of problem `env` over `envs` environments on `threads` threads.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Throughput {
+    /// Problem id.
+    pub env: String,
+    /// Threads stepping the environments.
+    pub threads: usize,
     /// Environments stepped.
     pub envs: usize,
     /// Environment steps timed (all environments together).
     pub steps: usize,
     /// Wall time of the timed loop, s.
     pub seconds: f64,
+    /// Environment steps per second, rounded to a whole step.
+    pub steps_per_sec: f64,
 }
 
 impl Throughput {
-    /// Environment steps per second.
-    pub fn steps_per_sec(&self) -> f64 {
-        self.steps as f64 / self.seconds
+    fn new(
+        problem: &dyn Problem,
+        threads: usize,
+        envs: usize,
+        steps: usize,
+        start: Instant,
+    ) -> Self {
+        let seconds = start.elapsed().as_secs_f64();
+        Self {
+            env: problem.spec().id.clone(),
+            threads,
+            envs,
+            steps,
+            seconds,
+            steps_per_sec: (steps as f64 / seconds).round(),
+        }
+    }
+}
+
+/// One environment on the calling thread for `threads` = 1 ([`single`]), otherwise a VecEnv of
+/// `envs` environments (default [`ENVS_PER_THREAD`] per thread) on a pool ([`vectorized`]).
+pub fn run(
+    problem: &dyn Problem,
+    steps: usize,
+    threads: usize,
+    envs: Option<usize>,
+    seed: u64,
+) -> Result<Throughput, BenchError> {
+    if threads == 1 {
+        single(problem, steps, seed)
+    } else {
+        let envs = envs.unwrap_or(ENVS_PER_THREAD * threads);
+        vectorized(problem, steps, envs, threads, seed)
     }
 }
 
@@ -57,11 +98,7 @@ pub fn single(problem: &dyn Problem, steps: usize, seed: u64) -> Result<Throughp
             env.reset(i as u64);
         }
     }
-    Ok(Throughput {
-        envs: 1,
-        steps,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok(Throughput::new(problem, 1, 1, steps, start))
 }
 
 /// At least `steps` steps of a [`VecEnv`] of `envs` environments (tasks round-robin) on a pool
@@ -100,10 +137,12 @@ pub fn vectorized(
                 }
             }
         }
-        Ok(Throughput {
+        Ok(Throughput::new(
+            problem,
+            threads,
             envs,
-            steps: rounds * envs,
-            seconds: start.elapsed().as_secs_f64(),
-        })
+            rounds * envs,
+            start,
+        ))
     })
 }

@@ -121,21 +121,13 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
 fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.threads >= 1, "--threads must be at least 1");
     let p = problem(&args.env)?;
-    let measured = if args.threads == 1 {
-        physics_envs::bench::single(p.as_ref(), args.steps, 0)?
-    } else {
-        let envs = args.envs.unwrap_or(32 * args.threads);
-        physics_envs::bench::vectorized(p.as_ref(), args.steps, envs, args.threads, 0)?
-    };
-    let (envs, seconds, steps) = (measured.envs, measured.seconds, measured.steps);
-    let rate = steps as f64 / seconds;
-    let record = json!({"env": args.env, "threads": args.threads, "envs": envs, "steps": steps, "seconds": seconds, "steps_per_sec": rate.round()});
+    let m = physics_envs::bench::run(p.as_ref(), args.steps, args.threads, args.envs, 0)?;
     if args.json {
-        println!("{record}");
+        println!("{}", serde_json::to_string(&m)?);
     } else {
         println!(
             "{}: {:.0} env steps/s ({} thread(s), {} env(s), {} steps in {:.2} s)",
-            args.env, rate, args.threads, envs, steps, seconds
+            m.env, m.steps_per_sec, m.threads, m.envs, m.steps, m.seconds
         );
     }
     Ok(())

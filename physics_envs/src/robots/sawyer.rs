@@ -301,11 +301,7 @@ impl SawyerModel {
         }
         for pad in ["rightpad", "leftpad"] {
             let f = frame(pad)?;
-            let host = link_names
-                .iter()
-                .position(|l| *l == f.host)
-                .expect("a frame's host is a built link");
-            for c in &mut robot.links[host].colliders[f.colliders.clone()] {
+            for c in &mut robot.links[host_index(&link_names, f)].colliders[f.colliders.clone()] {
                 c.collider.set_friction(params.friction.pad);
             }
         }
@@ -402,11 +398,7 @@ impl SawyerModel {
             .frames
             .iter()
             .map(|f| {
-                let body = bodies
-                    .iter()
-                    .find(|(n, _)| *n == f.host)
-                    .expect("a frame's host is a built link")
-                    .1;
+                let body = bodies[host_index(&self.link_names, f)].1;
                 let offset = f.offset;
                 (f.name.clone(), BodyFrame { body, offset })
             })
@@ -628,6 +620,14 @@ fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, FoldedRobot)
     };
     let built = UrdfRobot::from_robot(&folded.robot, options, Path::new("."));
     Ok((built, folded))
+}
+
+/// The position of `frame`'s host among the built links (`link_names`, the robot's body order).
+fn host_index(link_names: &[String], frame: &LinkFrame) -> usize {
+    link_names
+        .iter()
+        .position(|l| *l == frame.host)
+        .expect("a frame's host is a built link")
 }
 
 /// A URDF link's frame on the body that carries it.

@@ -82,6 +82,7 @@ pub fn fold_fixed_links(robot: &Robot) -> FoldedRobot {
         let joint = out.joints.remove(j);
         let (parent, child) = (joint.parent.link, joint.child.link);
         let to_parent = isometry(&joint.origin);
+        let into_parent = |o: &urdf_rs::Pose| urdf_pose(&(to_parent * isometry(o)));
         let c = out.links.remove(
             out.links
                 .iter()
@@ -95,18 +96,18 @@ pub fn fold_fixed_links(robot: &Robot) -> FoldedRobot {
             .expect("urdf_rs checks that joints name existing links");
         let start = host.collision.len();
         host.collision.extend(c.collision.into_iter().map(|mut s| {
-            s.origin = urdf_pose(&(to_parent * isometry(&s.origin)));
+            s.origin = into_parent(&s.origin);
             s
         }));
         host.visual.extend(c.visual.into_iter().map(|mut s| {
-            s.origin = urdf_pose(&(to_parent * isometry(&s.origin)));
+            s.origin = into_parent(&s.origin);
             s
         }));
         let moved = mass_properties(&c.inertial).transform_by(&pose(&to_parent));
         host.inertial = urdf_inertial(&(mass_properties(&host.inertial) + moved));
         for other in out.joints.iter_mut().filter(|o| o.parent.link == child) {
             other.parent.link = parent.clone();
-            other.origin = urdf_pose(&(to_parent * isometry(&other.origin)));
+            other.origin = into_parent(&other.origin);
         }
         let offset = pose(&to_parent);
         for f in frames.iter_mut().filter(|f| f.host == child) {

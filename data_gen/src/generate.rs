@@ -8,7 +8,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use physics_envs::seeding::derive_seed;
 use physics_envs::tasks::maze_goal::Maze2d;
-use physics_envs::{EnvOptions, Problem, ProblemSpec, RewardVariant, Task, problem};
+use physics_envs::{EnvOptions, EpisodeEnd, Problem, ProblemSpec, RewardVariant, Task, problem};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -74,6 +74,8 @@ pub struct GenConfig {
     pub seed: u64,
     /// Reward variant; `None` takes the problem's default.
     pub reward: Option<RewardVariant>,
+    /// Episode-end rule; `None` takes the problem's default.
+    pub episode_end: Option<EpisodeEnd>,
 }
 
 impl GenConfig {
@@ -87,6 +89,7 @@ impl GenConfig {
             random_episodes: 100,
             seed: 0,
             reward: None,
+            episode_end: None,
         }
     }
 
@@ -122,6 +125,13 @@ impl GenConfig {
     #[must_use]
     pub fn reward(mut self, reward: RewardVariant) -> Self {
         self.reward = Some(reward);
+        self
+    }
+
+    /// Sets the episode-end rule.
+    #[must_use]
+    pub fn episode_end(mut self, end: EpisodeEnd) -> Self {
+        self.episode_end = Some(end);
         self
     }
 }
@@ -205,7 +215,6 @@ struct Job {
 
 struct Outcome {
     episode: Episode,
-    full_return: f32,
     solved: bool,
     faults: usize,
 }
@@ -238,9 +247,8 @@ fn run_job(
         )?;
         if !rollout.faulted {
             return Ok(Outcome {
+                solved: rollout.solved_at.is_some() || rollout.episode.success,
                 episode: rollout.episode,
-                full_return: rollout.full_return,
-                solved: rollout.solved_at.is_some(),
                 faults: attempt as usize,
             });
         }
@@ -269,8 +277,6 @@ pub(crate) struct TaskEpisodes<'a> {
     pub task: &'a Task,
     /// Main data.
     pub main: &'a [Episode],
-    /// Returns of the main episodes played to the time limit (equal to theirs when not cut).
-    pub full_returns: &'a [f32],
     /// The separate Trajectory-DT prompt set.
     pub prompts: &'a [Episode],
     /// R_random of the normalised score.
@@ -293,7 +299,6 @@ pub(crate) fn write_task(
         write(format!("task_{:02}_prompt.npz", d.task.index), d.prompts)?;
     let returns: Vec<f32> = d.main.iter().map(Episode::ret).collect();
     let (return_mean, return_std, return_max) = mean_std_max(&returns);
-    let (full_return_mean, _, full_return_max) = mean_std_max(d.full_returns);
     Ok(TaskRecord {
         index: d.task.index,
         param: d.task.param.clone(),
@@ -305,8 +310,6 @@ pub(crate) fn write_task(
         return_mean,
         return_std,
         return_max,
-        full_return_mean,
-        full_return_max,
         random_return: d.random_return,
         success_rate: d.main.iter().filter(|e| e.success).count() as f32 / d.main.len() as f32,
         prompt_file,
@@ -319,7 +322,7 @@ pub(crate) fn write_task(
 pub(crate) fn manifest(
     spec: &ProblemSpec,
     cfg: &GenConfig,
-    reward: RewardVariant,
+    options: EnvOptions,
     generator: &str,
     faulted_episodes: usize,
     tasks: Vec<TaskRecord>,
@@ -328,7 +331,7 @@ pub(crate) fn manifest(
         format_version: FORMAT_VERSION,
         problem: spec.id.clone(),
         quality: cfg.quality.to_string(),
-        reward,
+        reward: options.reward.unwrap_or(spec.default_reward()),
         generator: generator.to_string(),
         seed: cfg.seed,
         crate_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -336,6 +339,7 @@ pub(crate) fn manifest(
         act_dim: spec.act_dim,
         task_dim: spec.task_dim,
         episode_len: spec.episode_len,
+        episode_end: options.episode_end.unwrap_or(spec.episode_end),
         episodes_per_task: cfg.episodes,
         faulted_episodes,
         tasks,
@@ -354,7 +358,9 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
     if cfg.episodes == 0 {
         return Err(DataError::Invalid("--episodes must be at least 1".into()));
     }
-    let options = EnvOptions::default().reward(reward);
+    let end = cfg.episode_end.unwrap_or(spec.episode_end);
+    spec.check_episode_end(end)?;
+    let options = EnvOptions::default().reward(reward).episode_end(end);
     let (factory, generator, reports_solved) = policy_for(problem.as_ref(), cfg.quality)?;
     let (random, _, _) = policy_for(problem.as_ref(), Quality::Random)?;
     let staging = Staging::new(out)?;
@@ -398,21 +404,19 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         solved += main.iter().filter(|o| o.solved).count();
         main_total += main.len();
         let episodes = |set: &[Outcome]| set.iter().map(|o| o.episode.clone()).collect::<Vec<_>>();
-        let full_returns: Vec<f32> = main.iter().map(|o| o.full_return).collect();
-        let random_returns: Vec<f32> = randoms.iter().map(|o| o.full_return).collect();
+        let random_returns: Vec<f32> = randoms.iter().map(|o| o.episode.ret()).collect();
         records.push(write_task(
             &staging,
             &spec,
             TaskEpisodes {
                 task,
                 main: &episodes(main),
-                full_returns: &full_returns,
                 prompts: &episodes(prompts),
                 random_return: mean_std_max(&random_returns).0,
             },
         )?);
     }
-    let manifest = manifest(&spec, cfg, reward, generator, faults, records);
+    let manifest = manifest(&spec, cfg, options, generator, faults, records);
     let dir = staging.commit(&manifest)?;
     Ok(GenReport {
         manifest,

@@ -1,10 +1,11 @@
 //! `manifest.json`: what a dataset directory holds and where it came from.
 
-use physics_envs::{RewardVariant, Split};
+use physics_envs::{EpisodeEnd, RewardVariant, Split};
 use serde::{Deserialize, Serialize};
 
-/// Manifest format version; bumped when fields change meaning.
-pub const FORMAT_VERSION: u32 = 2;
+/// Manifest format version; bumped when fields change meaning (3: episodes end by
+/// `episode_end`, R_expert is `return_max`).
+pub const FORMAT_VERSION: u32 = 3;
 
 /// One task's entry in the manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,19 +29,15 @@ pub struct TaskRecord {
     pub return_mean: f32,
     /// Standard deviation of the episode returns in `file`.
     pub return_std: f32,
-    /// Largest episode return in `file`: the target return-to-go of evaluation (the paper's
-    /// `max_return_as_target_rtg`).
+    /// Largest episode return in `file`. For the expert quality it is both R_expert of the
+    /// normalised score and the target return-to-go of evaluation, as the minimalist-prompt
+    /// author computes them (mengsong16/prompt_dt, `task_prompt_dt/prompt_utils.py`: the
+    /// largest return among the stored expert trajectories; `max_return_as_target_rtg`).
     pub return_max: f32,
-    /// Mean return of the same episodes played on to the time limit. A stored episode ends
-    /// where a scripted expert reports the task solved ([`crate::rollout::run_episode`]); the
-    /// environment keeps running, so this is the policy's return in the evaluation protocol.
-    pub full_return_mean: f32,
-    /// Largest such full-length return: for the expert quality, R_expert of the normalised
-    /// score. Equals `return_max` when no episode was cut.
-    pub full_return_max: f32,
-    /// Mean return of 100 uniform-random-action episodes of full length: R_random of the
-    /// normalised score. For SAC data (`generator = "sac-learner-stream"`) the mean of the
-    /// learner's random window, its uniform-random warm-up.
+    /// Mean return of uniform-random-action episodes (100 by default) under the same episode
+    /// end as the data: R_random of the normalised score (the author's `random_return`). For
+    /// SAC data (`generator = "sac-learner-stream"`) the mean of the learner's random window,
+    /// its uniform-random warm-up.
     pub random_return: f32,
     /// Fraction of episodes in `file` in which the success test held at some step.
     pub success_rate: f32,
@@ -78,6 +75,8 @@ pub struct Manifest {
     pub task_dim: usize,
     /// Episode time limit.
     pub episode_len: usize,
+    /// How every episode of the dataset, of its R_random and of its evaluation ends.
+    pub episode_end: EpisodeEnd,
     /// Episodes requested per task.
     pub episodes_per_task: usize,
     /// Episodes dropped and re-run because the simulator faulted, over all tasks.

@@ -20,7 +20,7 @@ use std::time::Instant;
 use model::sac::SacConfig;
 use physics_envs::delayed_reward::delay_rewards;
 use physics_envs::seeding::derive_seed;
-use physics_envs::{ProblemSpec, RewardVariant};
+use physics_envs::{EnvOptions, ProblemSpec, RewardVariant};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -307,14 +307,12 @@ pub fn generate_sac(
                     .for_each(|e| delay_rewards(&mut e.rewards));
             }
             let (prompts, main) = chosen.split_at(cfg.prompt_episodes);
-            let full_returns: Vec<f32> = main.iter().map(Episode::ret).collect();
             records.push(write_task(
                 &staging,
                 &spec,
                 TaskEpisodes {
                     task,
                     main,
-                    full_returns: &full_returns,
                     prompts,
                     random_return: random.iter().sum::<f32>() / random.len() as f32,
                 },
@@ -326,7 +324,7 @@ pub fn generate_sac(
         let mut manifest = manifest(
             &spec,
             &gen_cfg,
-            reward,
+            EnvOptions::default().reward(reward),
             "sac-learner-stream",
             faults,
             records,

@@ -9,7 +9,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::io::write_atomic;
-use crate::{EvalError, PlotFiles, ScoreTable, StudyResults};
+use physics_envs::Split;
+
+use crate::{
+    EvalError, LAST_EVALS, MeanStd, Method, PlotFiles, ProblemScores, ScoreTable, StudyResults,
+    paper_score,
+};
 
 /// A figure to embed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,6 +66,70 @@ fn key_value_table(out: &mut String, header: (&str, &str), rows: &[(String, Stri
     for (k, v) in rows {
         writeln!(out, "| {k} | {v} |").expect("writing to a String");
     }
+}
+
+/// The methods table of `split` with the paper's row under each problem's.
+fn with_paper(problems: &[ProblemScores], split: Split) -> ScoreTable {
+    problems
+        .iter()
+        .fold(ScoreTable::methods("Problem"), |t, p| {
+            let scores = match split {
+                Split::Test => &p.unseen,
+                Split::Train => &p.seen,
+            };
+            t.method_row(p.name.as_str(), scores).paper_row(
+                format!("{} (paper)", p.name),
+                &p.id,
+                split,
+            )
+        })
+}
+
+/// `mean ± std` of per-seed values, or "–".
+fn cell(values: Option<&Vec<f32>>) -> String {
+    values
+        .and_then(|v| MeanStd::of(v))
+        .map_or_else(|| "–".into(), |s| s.cell())
+}
+
+/// One problem's unseen-task details: per method the final score, the mean of the last
+/// evaluations during training, the success rate and the paper's score; then per task.
+fn unseen_details(out: &mut String, p: &ProblemScores) {
+    writeln!(
+        out,
+        "\n## {}: unseen tasks in detail\n\n| Method | final score | mean of the last {LAST_EVALS} \
+         evaluations | success rate | paper |\n|:---|---:|---:|---:|---:|",
+        p.name
+    )
+    .expect("writing to a String");
+    for m in Method::ALL.iter().filter(|m| p.unseen.contains_key(m)) {
+        let paper = paper_score(&p.id, Split::Test, *m).map_or_else(|| "–".into(), |s| s.cell());
+        writeln!(
+            out,
+            "| {} | {} | {} | {} | {paper} |",
+            m.display_name(),
+            cell(p.unseen.get(m)),
+            cell(p.unseen_last.get(m)),
+            cell(p.unseen_success.get(m)),
+        )
+        .expect("writing to a String");
+    }
+    if p.unseen_tasks.is_empty() {
+        return;
+    }
+    let table = p
+        .unseen_tasks
+        .iter()
+        .fold(ScoreTable::methods("task (c)"), |t, (index, task)| {
+            let c: Vec<String> = task.param.iter().map(|x| format!("{x:.3}")).collect();
+            t.method_row(format!("{index} ({})", c.join(", ")), &task.scores)
+        });
+    writeln!(
+        out,
+        "\nNormalised score per unseen task (final evaluation):\n"
+    )
+    .expect("writing to a String");
+    out.push_str(&table.to_markdown());
 }
 
 impl Report {
@@ -131,16 +200,16 @@ impl Report {
             .expect("writing to a String");
         }
         let problems = &self.study.problems;
-        out.push_str("## Zero-shot performance on unseen tasks\n\n");
         out.push_str(
-            &ScoreTable::by_method(problems.iter().map(|p| (p.name.as_str(), &p.unseen)))
-                .to_markdown(),
+            "## Zero-shot performance on unseen tasks\n\nEach problem's row is followed by the \
+             paper's (mean ± std over its seeds 1, 6, 8).\n\n",
         );
+        out.push_str(&with_paper(problems, Split::Test).to_markdown());
         out.push_str("\n## Performance on seen (training) tasks\n\n");
-        out.push_str(
-            &ScoreTable::by_method(problems.iter().map(|p| (p.name.as_str(), &p.seen)))
-                .to_markdown(),
-        );
+        out.push_str(&with_paper(problems, Split::Train).to_markdown());
+        for p in problems.iter().filter(|p| !p.unseen.is_empty()) {
+            unseen_details(&mut out, p);
+        }
         let ablated: Vec<_> = problems
             .iter()
             .filter(|p| !p.prompt_length.is_empty())

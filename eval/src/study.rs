@@ -12,7 +12,7 @@ use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
 use crate::io::{load_json, save_json};
-use crate::{EvalError, EvalResults, Method};
+use crate::{Curve, EvalError, EvalResults, MeanStd, Method};
 
 /// Serde for `key → per-seed scores` maps, written with their mean and std.
 mod cells {
@@ -90,8 +90,32 @@ pub struct ProblemScores {
     /// Task-Learned-DT on unseen tasks by learned-prompt length; empty when not run.
     #[serde(with = "cells")]
     pub prompt_length: BTreeMap<usize, Vec<f32>>,
+    /// Unseen tasks: method → per-seed mean success rate.
+    #[serde(with = "cells", default)]
+    pub unseen_success: BTreeMap<Method, Vec<f32>>,
+    /// Unseen tasks: method → per-seed mean score of the last [`LAST_EVALS`] evaluations of
+    /// the learning curve, steadier than the final evaluation alone.
+    #[serde(with = "cells", default)]
+    pub unseen_last: BTreeMap<Method, Vec<f32>>,
+    /// Unseen tasks one by one, by task index.
+    #[serde(default)]
+    pub unseen_tasks: BTreeMap<usize, TaskScores>,
     /// Evaluation episodes that ended in a physics fault, over all runs added.
     pub faults: usize,
+}
+
+/// How many of the last learning-curve evaluations [`ProblemScores::unseen_last`] averages.
+pub const LAST_EVALS: usize = 5;
+
+/// One unseen task's scores.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskScores {
+    /// The task parameter c.
+    pub param: Vec<f32>,
+    /// Method → per-seed normalised score of the final evaluation.
+    #[serde(with = "cells")]
+    pub scores: BTreeMap<Method, Vec<f32>>,
 }
 
 impl ProblemScores {
@@ -115,6 +139,29 @@ impl ProblemScores {
             .or_default()
             .push(results.normalized_score_mean);
         self.faults += results.faults;
+        if results.split == Split::Test {
+            self.unseen_success
+                .entry(method)
+                .or_default()
+                .push(results.success_rate_mean);
+            for t in &results.per_task {
+                let row = self.unseen_tasks.entry(t.index).or_default();
+                row.param.clone_from(&t.param);
+                row.scores
+                    .entry(method)
+                    .or_default()
+                    .push(t.normalized_score);
+            }
+        }
+    }
+
+    /// Adds one seed's unseen-task learning curve: the mean of its last [`LAST_EVALS`]
+    /// points (all of them if it has fewer); an empty curve adds nothing.
+    pub fn add_curve(&mut self, method: Method, curve: &Curve) {
+        let tail = &curve.scores[curve.scores.len().saturating_sub(LAST_EVALS)..];
+        if let Some(last) = MeanStd::of(tail) {
+            self.unseen_last.entry(method).or_default().push(last.mean);
+        }
     }
 
     /// Adds one seed's unseen-task score of Task-Learned-DT with learned-prompt length `length`.

@@ -5,7 +5,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use crate::{MeanStd, Method};
+use physics_envs::Split;
+
+use crate::{MeanStd, Method, paper_score};
 
 /// The learned-prompt lengths of the paper's ablation (Table 4).
 pub const PROMPT_LENGTHS: [usize; 4] = [0, 3, 15, 30];
@@ -63,12 +65,37 @@ impl ScoreTable {
     pub fn by_method<'a>(
         rows: impl IntoIterator<Item = (&'a str, &'a BTreeMap<Method, Vec<f32>>)>,
     ) -> Self {
-        let columns = Method::ALL.map(|m| m.display_name().to_string()).to_vec();
         rows.into_iter()
-            .fold(Self::new("Problem", columns), |table, (label, scores)| {
-                let cells = Method::ALL.map(|m| scores.get(&m).map_or(&[][..], Vec::as_slice));
-                table.row(label, &cells)
+            .fold(Self::methods("Problem"), |table, (label, scores)| {
+                table.method_row(label, scores)
             })
+    }
+
+    /// An empty table with one column per method, in the paper's order.
+    pub fn methods(corner: impl Into<String>) -> Self {
+        Self::new(
+            corner,
+            Method::ALL.map(|m| m.display_name().to_string()).to_vec(),
+        )
+    }
+
+    /// Appends a row of a methods table from method → per-seed scores.
+    pub fn method_row(self, label: impl Into<String>, scores: &BTreeMap<Method, Vec<f32>>) -> Self {
+        let cells = Method::ALL.map(|m| scores.get(&m).map_or(&[][..], Vec::as_slice));
+        self.row(label, &cells)
+    }
+
+    /// Appends the paper's row of a methods table for `problem`'s `split` tasks ("–" where
+    /// the paper has no number); nothing if the paper has none at all.
+    pub fn paper_row(mut self, label: impl Into<String>, problem: &str, split: Split) -> Self {
+        let cells = Method::ALL.map(|m| paper_score(problem, split, m)).to_vec();
+        if cells.iter().any(Option::is_some) {
+            self.rows.push(ScoreRow {
+                label: label.into(),
+                cells,
+            });
+        }
+        self
     }
 
     /// The prompt-length ablation (Table 4): columns L ∈ [`PROMPT_LENGTHS`]; rows are (problem

@@ -13,8 +13,7 @@ pub struct EvalTask {
     /// Return-to-go at t = 0: the highest return in the task's dataset (manifest `return_max`;
     /// minimalist-prompt `max_return_as_target_rtg: true`, dt_facts.md §4).
     pub target_return: f32,
-    /// R_random (manifest `random_return`) and R_expert (the expert manifest's
-    /// `full_return_max`: its best episode played to the time limit).
+    /// R_random (manifest `random_return`) and R_expert (the expert manifest's `return_max`).
     pub refs: ScoreRefs,
 }
 
@@ -28,8 +27,7 @@ impl EvalTask {
         }
     }
 
-    /// Overrides the target return (e.g. the best stored return when the stored expert episodes
-    /// end before the time limit, or medium data, whose `return_max` is not R_expert).
+    /// Overrides the target return (e.g. medium data, whose `return_max` is not R_expert).
     #[must_use]
     pub fn target_return(mut self, target: f32) -> Self {
         self.target_return = target;

@@ -65,6 +65,29 @@ pub trait Env: Send {
     fn privileged(&self) -> Privileged;
 }
 
+/// A boxed environment is one, so wrappers stack on what a problem chose at run time.
+impl<E: Env + ?Sized> Env for Box<E> {
+    fn obs_dim(&self) -> usize {
+        (**self).obs_dim()
+    }
+
+    fn act_dim(&self) -> usize {
+        (**self).act_dim()
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        (**self).reset(seed)
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        (**self).step(action)
+    }
+
+    fn privileged(&self) -> Privileged {
+        (**self).privileged()
+    }
+}
+
 /// Checks an action's length and finiteness before it reaches the simulator.
 pub fn validate_action(action: &[f32], expected: usize) -> Result<(), EnvError> {
     if action.len() != expected {

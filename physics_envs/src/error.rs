@@ -73,4 +73,14 @@ pub enum ProblemError {
         /// The variants it has.
         available: String,
     },
+    /// An episode-end rule the problem cannot follow.
+    #[error(
+        "problem '{problem}' cannot end episodes by '{end}': it has no success test (use time-limit)"
+    )]
+    EpisodeEnd {
+        /// The problem id.
+        problem: String,
+        /// The rule asked for.
+        end: String,
+    },
 }

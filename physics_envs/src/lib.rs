@@ -9,6 +9,7 @@ pub mod assets;
 pub mod bench;
 pub mod delayed_reward;
 pub mod env;
+pub mod episode_end;
 pub mod error;
 pub mod maze_layout;
 pub mod problem;
@@ -19,6 +20,7 @@ pub mod time_limit;
 pub mod vec_env;
 
 pub use env::{Env, Fault, Privileged, Step};
+pub use episode_end::EpisodeEnd;
 pub use error::{EnvError, ProblemError};
 pub use maze_layout::MazeLayout;
 pub use problem::{

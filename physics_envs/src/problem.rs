@@ -5,6 +5,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use crate::delayed_reward::DelayedReward;
+use crate::episode_end::{EndAtSuccess, EpisodeEnd};
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
@@ -102,8 +103,11 @@ pub struct ProblemSpec {
     pub act_dim: usize,
     /// Task-parameter length dim(c).
     pub task_dim: usize,
-    /// Steps per episode (time limit).
+    /// Steps per episode (time limit). For Meta-World `max_path_length + 1`, the most steps an
+    /// episode of the author's copy can take.
     pub episode_len: usize,
+    /// The default episode-end rule ([`EpisodeEnd::Success`] needs a success test).
+    pub episode_end: EpisodeEnd,
     /// All tasks, train and test, in index order.
     pub tasks: Vec<Task>,
     /// Reward variants the problem offers; the first is the default.
@@ -145,11 +149,29 @@ impl ProblemSpec {
     ) -> Result<Box<dyn Env>, ProblemError> {
         let variant = options.reward.unwrap_or(self.default_reward());
         self.check_reward(variant)?;
-        let limited = TimeLimit::new(env, self.episode_len);
+        let end = options.episode_end.unwrap_or(self.episode_end);
+        self.check_episode_end(end)?;
+        let ended: Box<dyn Env> = match end {
+            EpisodeEnd::Success => Box::new(EndAtSuccess::new(env)),
+            EpisodeEnd::TimeLimit => Box::new(env),
+        };
+        let limited = TimeLimit::new(ended, self.episode_len);
         Ok(match variant {
             RewardVariant::Delayed => Box::new(DelayedReward::new(limited)),
             _ => Box::new(limited),
         })
+    }
+
+    /// Checks that the problem can end its episodes by `end`: at success only if it has a
+    /// success test.
+    pub fn check_episode_end(&self, end: EpisodeEnd) -> Result<(), ProblemError> {
+        if end == EpisodeEnd::Success && !self.has_success {
+            return Err(ProblemError::EpisodeEnd {
+                problem: self.id.clone(),
+                end: end.to_string(),
+            });
+        }
+        Ok(())
     }
 
     /// Checks that the problem offers `variant`.
@@ -175,6 +197,8 @@ impl ProblemSpec {
 pub struct EnvOptions {
     /// Reward variant; `None` takes the problem's default.
     pub reward: Option<RewardVariant>,
+    /// Episode-end rule; `None` takes the problem's default.
+    pub episode_end: Option<EpisodeEnd>,
 }
 
 impl EnvOptions {
@@ -182,6 +206,13 @@ impl EnvOptions {
     #[must_use]
     pub fn reward(mut self, variant: RewardVariant) -> Self {
         self.reward = Some(variant);
+        self
+    }
+
+    /// Selects an episode-end rule.
+    #[must_use]
+    pub fn episode_end(mut self, end: EpisodeEnd) -> Self {
+        self.episode_end = Some(end);
         self
     }
 }

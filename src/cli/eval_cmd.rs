@@ -52,10 +52,9 @@ pub struct EvalInputs {
 
 impl EvalInputs {
     /// Reads the manifest (and, for Trajectory-DT, the prompt sets) of `split`'s tasks.
-    /// The target return is the task's best stored return (`return_max`), R_expert the best
-    /// return of the same expert episodes played to the time limit (`full_return_max`: the
-    /// evaluation protocol's episode; stored episodes end where the expert reports the task
-    /// solved), R_random the mean of the manifest's uniform-random episodes.
+    /// R_expert and the target return are the task's best stored expert return
+    /// (`return_max`), R_random the mean of the manifest's uniform-random episodes; the
+    /// episodes end as the dataset's did (`episode_end`), as the author's evaluation does.
     pub fn load(dataset: &Dataset, split: Split, with_prompts: bool) -> anyhow::Result<Self> {
         let m = dataset.manifest();
         anyhow::ensure!(
@@ -73,10 +72,9 @@ impl EvalInputs {
                     i,
                     ScoreRefs {
                         random: r.random_return,
-                        expert: r.full_return_max,
+                        expert: r.return_max,
                     },
                 )
-                .target_return(r.return_max)
             })
             .collect();
         let prompts = indices
@@ -92,7 +90,9 @@ impl EvalInputs {
         Ok(Self {
             tasks,
             prompts,
-            options: EnvOptions::default().reward(m.reward),
+            options: EnvOptions::default()
+                .reward(m.reward)
+                .episode_end(m.episode_end),
         })
     }
 

@@ -7,7 +7,7 @@ use clap::Args;
 use data_gen::{
     GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
 };
-use physics_envs::RewardVariant;
+use physics_envs::{EpisodeEnd, RewardVariant};
 
 use super::progress::{bar, sac_bars};
 
@@ -60,6 +60,11 @@ pub struct GenArgs {
     /// reward); default: the problem's own.
     #[arg(long)]
     reward: Option<String>,
+    /// How episodes end: success (the first success ends it; the default for Meta-World, as
+    /// the paper author's copy does) or time-limit; default: the problem's own. Evaluation
+    /// follows the dataset's choice.
+    #[arg(long)]
+    episode_end: Option<EpisodeEnd>,
     /// Output dataset directory (replaced atomically if it holds a dataset).
     #[arg(long)]
     out: PathBuf,
@@ -96,6 +101,9 @@ pub fn run(args: &GenArgs) -> anyhow::Result<()> {
         .seed(args.seed);
     if let Some(r) = reward {
         cfg = cfg.reward(r);
+    }
+    if let Some(end) = args.episode_end {
+        cfg = cfg.episode_end(end);
     }
     let progress = bar(0, "episodes");
     let report = generate(&cfg, &args.out, &progress)
@@ -134,17 +142,17 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
 fn print_report(report: &GenReport) {
     let m = &report.manifest;
     println!(
-        "task  split  param           return_mean  return_max  full_return_max  random_return  success"
+        "task  split  param           mean_len  return_mean  return_max  random_return  success"
     );
     for t in &m.tasks {
         println!(
-            "{:>4}  {:<5}  {:<14}  {:>11.2}  {:>10.2}  {:>15.2}  {:>13.2}  {:>7.2}",
+            "{:>4}  {:<5}  {:<14}  {:>8.1}  {:>11.2}  {:>10.2}  {:>13.2}  {:>7.2}",
             t.index,
             t.split.to_string(),
             format!("{:?}", t.param),
+            t.transitions as f64 / t.episodes.max(1) as f64,
             t.return_mean,
             t.return_max,
-            t.full_return_max,
             t.random_return,
             t.success_rate
         );
@@ -154,12 +162,13 @@ fn print_report(report: &GenReport) {
         .map(|r| format!(", expert solved {:.1} % of episodes", 100.0 * r))
         .unwrap_or_default();
     println!(
-        "wrote {} ({} tasks x {} episodes, {} {} reward{solved}) in {:.1} s, {:.0} env steps/s",
+        "wrote {} ({} tasks x {} episodes, {} {} reward, episodes end at {}{solved}) in {:.1} s, {:.0} env steps/s",
         report.dir.display(),
         m.tasks.len(),
         m.episodes_per_task,
         m.quality,
         m.reward,
+        m.episode_end,
         report.seconds,
         report.env_steps as f64 / report.seconds
     );

@@ -1,8 +1,14 @@
-//! Study presets: `paper` is the paper's protocol; `quick` cuts it to a laptop budget.
+//! Study presets: `paper` is the paper's protocol; the others cut only its budget.
+//!
+//! Every preset keeps the paper's protocol: context K = 20, its learning-rate rule (1e-3 for
+//! a learned prompt of length 30, else 1e-4), its warm-up as the same fraction of the
+//! schedule, dropout 0.1, 16 segments per training task and the per-problem prompt lengths
+//! (`paper.rs`; none of these is a field here). A preset may only choose the budget: steps,
+//! model width and depth, evaluation episodes and seeds.
 
 use serde::Serialize;
 
-/// Every knob of a study run, for all methods alike.
+/// The budget of a study run, for all methods alike.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Preset {
     /// Name (`quick` or `paper`).
@@ -15,16 +21,10 @@ pub struct Preset {
     pub steps_per_iter: u64,
     /// Segments per training task per step.
     pub batch_per_task: usize,
-    /// Warm-up steps.
-    pub warmup: u64,
-    /// Learning rate for every method (None: the paper's rule, 1e-3 for L = 30, else 1e-4).
-    pub lr: Option<f64>,
     /// Embedding size H.
     pub hidden: usize,
     /// Transformer blocks.
     pub layers: usize,
-    /// Context length K.
-    pub context: usize,
     /// Iterations between zero-shot evaluations during training (the learning curves).
     pub eval_every: u64,
     /// Episodes per task of those evaluations.
@@ -48,11 +48,8 @@ impl Preset {
             iterations: None,
             steps_per_iter: 10,
             batch_per_task: 16,
-            warmup: 10_000,
-            lr: None,
             hidden: 128,
             layers: 3,
-            context: 20,
             eval_every: 500,
             curve_episodes: 20,
             test_episodes: 20,
@@ -61,34 +58,25 @@ impl Preset {
         }
     }
 
-    /// A budget for at most a quarter of an hour on two cores (11 min 14 s measured on an idle
-    /// machine, README "Results"). What it cuts, relative to `paper`:
-    /// the model (H = 64, 2 layers, K = 3), the training (800 iterations × 5 steps of 8
-    /// segments per task, 4000 steps instead of 60 000, warm-up 300 steps, and the paper's
-    /// L = 30 learning rate 1e-3 for every method to make up for the short schedule), the
-    /// evaluation (10 episodes per unseen task, 4 per seen task, curves every 100 iterations
-    /// with 4) and the seeds (1 only). The dataset and the prompts are the paper's.
-    ///
-    /// The short context is what lets the prompt matter at this budget. With K = 10 the models
-    /// predict the next action from the previous ones (expert actions change slowly) and barely
-    /// read the task: on a maze2d training trajectory, changing c from [1, 1] to [6, 6] moved
-    /// Task-DT's actions by 0.04–0.05 on average after 2000–6000 steps, and Task-DT and DT reached
-    /// the same training loss. With K = 3 the change is 0.08 and the prompted methods separate
-    /// from DT; K = 3 also makes a step cheaper, which pays for twice the steps.
+    /// A laptop budget: at most 20 minutes for maze2d on two cores. It keeps the paper's
+    /// protocol (K = 20, 16 segments per task, the lr rule, the warm-up fraction, the prompt
+    /// lengths) and cuts only the budget: the model (H = 32, one block instead of H = 128,
+    /// three blocks), the schedule (200 iterations × 5 steps, 1000 steps instead of 60 000,
+    /// so 167 warm-up steps), the evaluation (10 episodes per unseen task, 4 per seen task,
+    /// curves every 20 iterations with 2) and the seeds (1 only). The dataset and the prompts
+    /// are the paper's. At K = 20 and 16 segments per task a step costs about 13× the old
+    /// quick preset's (K = 3, 8 segments), hence the small model and short schedule.
     pub fn quick() -> Self {
         Self {
             name: "quick",
             gen_episodes: 100,
-            iterations: Some(800),
+            iterations: Some(200),
             steps_per_iter: 5,
-            batch_per_task: 8,
-            warmup: 300,
-            lr: Some(1e-3),
-            hidden: 64,
-            layers: 2,
-            context: 3,
-            eval_every: 100,
-            curve_episodes: 4,
+            batch_per_task: 16,
+            hidden: 32,
+            layers: 1,
+            eval_every: 20,
+            curve_episodes: 2,
             test_episodes: 10,
             train_episodes: 4,
             seeds: vec![1],
@@ -96,7 +84,8 @@ impl Preset {
     }
 
     /// The smallest budget that still runs every stage: for the end-to-end test, not for
-    /// conclusions (3 episodes per task, 4 iterations, H = 32, 1 layer, 1–2 evaluation episodes).
+    /// conclusions (3 episodes per task, 4 iterations of 2 steps of 2 segments per task,
+    /// H = 32, 1 layer, 1–2 evaluation episodes).
     pub fn smoke() -> Self {
         Self {
             name: "smoke",
@@ -104,11 +93,8 @@ impl Preset {
             iterations: Some(4),
             steps_per_iter: 2,
             batch_per_task: 2,
-            warmup: 10,
-            lr: None,
             hidden: 32,
             layers: 1,
-            context: 10,
             eval_every: 2,
             curve_episodes: 1,
             test_episodes: 2,

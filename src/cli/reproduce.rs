@@ -91,11 +91,8 @@ fn train_args(spec: &RunSpec, data: &Path, preset: &Preset) -> TrainArgs {
         steps_per_iter: preset.steps_per_iter,
         batch_per_task: preset.batch_per_task,
         seed: spec.seed,
-        lr: preset.lr,
-        warmup: preset.warmup,
         hidden: preset.hidden,
         layers: preset.layers,
-        context: preset.context,
         checkpoint_every: preset.eval_every.max(1),
         eval_every: preset.eval_every,
         eval_episodes: preset.curve_episodes,
@@ -298,6 +295,9 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     let mut curves: BTreeMap<String, Vec<Curve>> = BTreeMap::new();
     for spec in &specs {
         let results = run_one(spec, &data, &preset, &dataset, &mut stages, &stages_path)?;
+        let curve = (preset.eval_every > 0)
+            .then(|| Curve::load(&spec.dir.join("metrics.jsonl"), Split::Test))
+            .transpose()?;
         let scores = study.problem_mut(&args.env, &name);
         let label = match (ablation, spec.prompt_len) {
             (true, Some(len)) => {
@@ -309,14 +309,14 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
                 for r in results.values() {
                     scores.add(spec.method, r);
                 }
+                if let Some(curve) = &curve {
+                    scores.add_curve(spec.method, curve);
+                }
                 spec.method.display_name().to_string()
             }
         };
-        if preset.eval_every > 0 {
-            curves
-                .entry(label)
-                .or_default()
-                .push(Curve::load(&spec.dir.join("metrics.jsonl"), Split::Test)?);
+        if let Some(curve) = curve {
+            curves.entry(label).or_default().push(curve);
         }
     }
 
@@ -351,13 +351,29 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     for (k, v) in preset_json.as_object().expect("a preset is a struct") {
         report = report.hyperparameter(k.clone(), v.to_string());
     }
+    for spec in &specs {
+        let config = run_config(&train_args(spec, &data, &preset), &dataset)?;
+        let label = spec.prompt_len.filter(|_| ablation).map_or_else(
+            || spec.method.display_name().to_string(),
+            |l| format!("L = {l}"),
+        );
+        report = report.hyperparameter(
+            format!(
+                "{label} (seed {}): context K, prompt tokens, lr, warm-up steps",
+                spec.seed
+            ),
+            format!(
+                "{}, {}, {:e}, {}",
+                config.train.model.context,
+                config.train.model.prompt.prompt_len(),
+                config.train.optim.lr,
+                config.train.optim.warmup_steps
+            ),
+        );
+    }
     if let Some(spec) = specs.first() {
         let config = run_config(&train_args(spec, &data, &preset), &dataset)?;
         report = report
-            .hyperparameter(
-                "learning rate (this method; 1e-3 for L = 30)",
-                config.train.optim.lr,
-            )
             .hyperparameter("weight decay", config.train.optim.weight_decay)
             .hyperparameter("grad clip", config.train.optim.grad_clip)
             .hyperparameter("dropout", config.train.model.dropout)
@@ -370,8 +386,8 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
         .hyperparameter(
             "dataset source",
             format!(
-                "{} ({} episodes per task)",
-                m.generator, m.episodes_per_task
+                "{} ({} episodes per task, {} reward, episodes end at {}, at most {} steps)",
+                m.generator, m.episodes_per_task, m.reward, m.episode_end, m.episode_len
             ),
         );
     for (stage, secs) in &stages {

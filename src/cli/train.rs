@@ -10,6 +10,7 @@ use model::{
     StateStats, TrainConfig, train_with_eval,
 };
 use physics_envs::Split;
+use physics_envs::seeding::derive_seed;
 use serde::{Deserialize, Serialize};
 
 use super::eval_cmd::EvalInputs;
@@ -49,9 +50,10 @@ pub struct TrainArgs {
     /// Peak learning rate (default: 1e-3 for a learned prompt of length 30, else 1e-4).
     #[arg(long)]
     pub lr: Option<f64>,
-    /// Linear warm-up steps.
-    #[arg(long, default_value_t = 10_000)]
-    pub warmup: u64,
+    /// Linear warm-up steps (default: the paper's 10⁴ of 6·10⁴ steps, the same fraction of a
+    /// shorter schedule).
+    #[arg(long)]
+    pub warmup: Option<u64>,
     /// Embedding size H.
     #[arg(long, default_value_t = 128)]
     pub hidden: usize,
@@ -177,14 +179,17 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     let lr = args
         .lr
         .unwrap_or(paper::learning_rate(prompt.learned_tokens() * 3));
+    let iterations = args.iters.unwrap_or(paper::iterations(&m.problem));
     let optim = AdamWConfig {
         lr,
-        warmup_steps: args.warmup,
+        warmup_steps: args
+            .warmup
+            .unwrap_or(paper::warmup_steps(iterations * args.steps_per_iter)),
         ..AdamWConfig::default()
     };
     let train = TrainConfig::new(model)
         .seed(args.seed)
-        .iterations(args.iters.unwrap_or(paper::iterations(&m.problem)))
+        .iterations(iterations)
         .steps_per_iter(args.steps_per_iter)
         .batch_per_task(args.batch_per_task)
         .optim(optim)
@@ -218,8 +223,16 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Seed of the evaluations during training (fixed, so a resumed run writes the same lines).
+/// Seed of the evaluations during training; each round's seed is derived from it and the
+/// iteration, so a resumed run writes the same lines and every round draws fresh episodes and,
+/// for Trajectory-DT, a fresh prompt per task (the author's `get_prompt_eval` draws one per
+/// task at every evaluation round).
 pub const TRAINING_EVAL_SEED: u64 = 0;
+
+/// The evaluation seed of the round at iteration `iter` during training.
+pub fn training_eval_seed(iter: u64) -> u64 {
+    derive_seed(TRAINING_EVAL_SEED, &[iter])
+}
 
 /// Trains (or resumes) the run in `out` described by `config`, evaluating on the test split
 /// every `config.eval_every` iterations.
@@ -238,10 +251,10 @@ pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
         Some(EvalHook {
             every: config.eval_every,
             run: Box::new(
-                move |_, model: &DecisionTransformer<f32>, stats: &StateStats| {
+                move |iter, model: &DecisionTransformer<f32>, stats: &StateStats| {
                     let policy = Policy::new(model.clone(), stats.clone(), train_cfg.clone());
                     let results = inputs
-                        .evaluate(&problem, policy, episodes, TRAINING_EVAL_SEED)
+                        .evaluate(&problem, policy, episodes, training_eval_seed(iter))
                         .map_err(|e| format!("{e:#}"))?;
                     serde_json::to_value(&results).map_err(|e| e.to_string())
                 },

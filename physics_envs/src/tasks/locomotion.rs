@@ -10,7 +10,9 @@ use rapier3d::math::Vector;
 use serde::Deserialize;
 
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::{Env, EnvOptions, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task};
+use crate::{
+    Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task,
+};
 
 /// Episode settings (`[episode]` in a locomotion task file).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -107,6 +109,7 @@ impl LocomotionProblem {
             act_dim: layout.act_dim,
             task_dim: 1,
             episode_len: episode.length,
+            episode_end: EpisodeEnd::TimeLimit,
             tasks,
             reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: episode.rtg_scale,

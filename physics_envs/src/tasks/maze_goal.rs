@@ -8,7 +8,7 @@
 //! | reward, dense | exp(−‖qpos − goal‖) (maze2d-medium-dense-v1) |
 //! | success | ‖qpos − goal‖ ≤ 0.5 at this step |
 //! | reset | a uniformly chosen free cell + U(−0.1, 0.1) per axis, qvel = 0.1·N(0, 1) |
-//! | termination | never; 600-step time limit |
+//! | termination | at the first success (default; `assets/maze2d/medium.toml` says why), else the 600-step time limit |
 //!
 //! Source: D4RL `d4rl/pointmaze/maze_model.py` (`MazeEnv.step`, `reset_model`) and
 //! `d4rl/pointmaze/__init__.py` (episode length); task list and split from the paper's
@@ -22,10 +22,9 @@ use serde::Deserialize;
 use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::point_maze::{PointMassParams, PointMaze};
-use crate::time_limit::TimeLimit;
 use crate::{
-    Env, EnvError, EnvOptions, MazeLayout, Privileged, Problem, ProblemError, ProblemSpec,
-    RewardVariant, Split, Step, Task,
+    Env, EnvError, EnvOptions, EpisodeEnd, MazeLayout, Privileged, Problem, ProblemError,
+    ProblemSpec, RewardVariant, Split, Step, Task,
 };
 
 /// Observation length.
@@ -53,6 +52,10 @@ pub struct EpisodeParams {
     pub reset_velocity_std: f32,
     /// Radius of the sparse-reward (and success) region.
     pub sparse_radius: f32,
+    /// The default episode-end rule.
+    pub end: EpisodeEnd,
+    /// The default reward variant.
+    pub reward: RewardVariant,
 }
 
 #[derive(Debug, Deserialize)]
@@ -77,9 +80,10 @@ struct TaskFile {
     task: Vec<TaskEntry>,
 }
 
-/// Return-to-go scale for maze2d. The references give none for this problem; sparse expert
-/// returns are a few hundred per 600-step episode, so 100 keeps returns-to-go of order 1.
-pub const RTG_SCALE: f32 = 100.0;
+/// Return-to-go scale for maze2d. The references give none for this problem. Under the default
+/// sparse reward with episodes ending at the goal every stored return is 1, so a scale of 1
+/// keeps returns-to-go of order 1.
+pub const RTG_SCALE: f32 = 1.0;
 
 /// The Maze2D-medium problem: the layout, the point mass and the 26 goal tasks.
 #[derive(Debug, Clone)]
@@ -101,6 +105,12 @@ impl Maze2d {
             asset.layout.wall_offset,
             MAZE2D_MEDIUM.0,
         )?;
+        if asset.episode.reward == RewardVariant::Delayed {
+            return Err(ProblemError::Asset {
+                file: MAZE2D_MEDIUM.0.to_string(),
+                message: "episode.reward = \"delayed\": maze2d offers sparse and dense".into(),
+            });
+        }
         let file: TaskFile = parse_toml(MAZE2D_TASKS)?;
         let bad = |message: String| ProblemError::Asset {
             file: MAZE2D_TASKS.0.to_string(),
@@ -127,8 +137,12 @@ impl Maze2d {
             act_dim: ACT_DIM,
             task_dim: 2,
             episode_len: asset.episode.length,
+            episode_end: asset.episode.end,
             tasks,
-            reward_variants: vec![RewardVariant::Sparse, RewardVariant::Dense],
+            reward_variants: match asset.episode.reward {
+                RewardVariant::Sparse => vec![RewardVariant::Sparse, RewardVariant::Dense],
+                _ => vec![RewardVariant::Dense, RewardVariant::Sparse],
+            },
             rtg_scale: RTG_SCALE,
             has_success: true,
         };
@@ -176,8 +190,7 @@ impl Problem for Maze2d {
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
         let reward = options.reward.unwrap_or(self.spec.default_reward());
-        let env = self.goal_env(task, reward)?;
-        Ok(Box::new(TimeLimit::new(env, self.spec.episode_len)))
+        self.spec.wrap(options, self.goal_env(task, reward)?)
     }
 }
 

@@ -6,16 +6,18 @@
 //! | observation (39) | hand xyz, gripper opening, puck xyz, puck quaternion (x, y, z, w), 7 zeros; the same 18 of the previous step; goal zeros (ML1 is partially observable) |
 //! | action (4) | Δmocap = clip(`a[:3]`, −1, 1)/100, gripper `a[3]` (+1 closes) |
 //! | reward | reach: 10·tolerance(‖tcp − goal‖, 0.05); push and pick-place: caging, in-place and grasp terms, 10 in the goal region |
-//! | success | reach, push: distance ≤ 0.05; pick-place: ‖puck − goal‖ ≤ 0.07; counted at any step |
+//! | success | reach, push: distance ≤ 0.05; pick-place: ‖puck − goal‖ ≤ 0.07; the first success ends the episode |
 //! | reset | the home state of [`SawyerModel::home`], puck at the task's object position; no noise |
-//! | termination | never; 500-step time limit |
+//! | termination | at the first success (the author's copy), else after `max_path_length + 1` steps: 501 for reach and push, 101 for pick-place (`assets/ml1/tasks.toml`) |
 //! | physics | the Sawyer scene with the problem's `[solver.<id>]` settings where `scene.toml` has them (reach: one substep of 16 sweeps; it never grasps) |
 //!
 //! Source: Meta-World v2 `sawyer_xyz_env.py` (`_get_obs`, `step`), `sawyer_reach_v2.py`,
-//! `sawyer_push_v2.py`, `sawyer_pick_place_v2.py` via reference/env_facts.md §3–7. The reset
+//! `sawyer_push_v2.py`, `sawyer_pick_place_v2.py`; the episode end and the splits from the
+//! minimalist-prompt author's repository (mengsong16/prompt_dt). The reset
 //! follows v3 (the previous frame equals the current one): v2 left the last episode's frame
 //! there (Meta-World PR #385), which would make an episode depend on its predecessor.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use rapier3d::prelude::Vector;
@@ -28,8 +30,8 @@ use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
 };
 use crate::{
-    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, RewardVariant,
-    Split, Step, Task,
+    Env, EnvError, EnvOptions, EpisodeEnd, Privileged, Problem, ProblemError, ProblemSpec,
+    RewardVariant, Split, Step, Task,
 };
 
 /// Observation length.
@@ -155,12 +157,6 @@ impl Ml1Kind {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SplitSection {
-    test: Vec<usize>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct Ranges {
     object_low: [f32; 3],
     object_high: [f32; 3],
@@ -172,8 +168,9 @@ struct Ranges {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EpisodeSection {
-    length: usize,
     rtg_scale: f32,
+    /// Meta-World's `max_path_length` per problem id.
+    max_path_length: BTreeMap<String, usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -187,7 +184,8 @@ struct TaskEntry {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TaskFile {
-    split: SplitSection,
+    /// The test task indices per problem id.
+    split: BTreeMap<String, Vec<usize>>,
     ranges: Ranges,
     episode: EpisodeSection,
     task: Vec<TaskEntry>,
@@ -273,19 +271,29 @@ impl Ml1 {
             };
             goals.push(goal);
         }
-        if let Some(&i) = file.split.test.iter().find(|&&i| i >= goals.len()) {
+        let id = kind.id();
+        let test = file
+            .split
+            .get(id)
+            .ok_or_else(|| bad(format!("[split] has no test list for {id}")))?;
+        if let Some(&i) = test.iter().find(|&&i| i >= goals.len()) {
             return Err(bad(format!(
-                "split.test names task {i}, there are {}",
+                "split.{id} names task {i}, there are {}",
                 goals.len()
             )));
         }
+        let max_path_length = *file
+            .episode
+            .max_path_length
+            .get(id)
+            .ok_or_else(|| bad(format!("[episode.max_path_length] has no entry for {id}")))?;
         let tasks = goals
             .iter()
             .enumerate()
             .map(|(i, g)| Task {
                 index: i,
                 param: g.to_vec(),
-                split: if file.split.test.contains(&i) {
+                split: if test.contains(&i) {
                     Split::Test
                 } else {
                     Split::Train
@@ -298,7 +306,8 @@ impl Ml1 {
             obs_dim: OBS_DIM,
             act_dim: ACT_DIM,
             task_dim: 3,
-            episode_len: file.episode.length,
+            episode_len: max_path_length + 1,
+            episode_end: EpisodeEnd::Success,
             tasks,
             reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: file.episode.rtg_scale,

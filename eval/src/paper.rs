@@ -1,0 +1,67 @@
+//! The paper's published scores (`assets/paper/scores.toml`), printed beside mpdt's in every
+//! report so a reader never has to look them up.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+use physics_envs::Split;
+use serde::Deserialize;
+
+use crate::{MeanStd, Method};
+
+/// The embedded score file.
+const SCORES: (&str, &str) = (
+    "assets/paper/scores.toml",
+    include_str!("../../assets/paper/scores.toml"),
+);
+
+/// problem id → method → [mean, std].
+type Table = BTreeMap<String, BTreeMap<Method, [f32; 2]>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScoreFile {
+    unseen: Table,
+    seen: Table,
+}
+
+fn file() -> &'static ScoreFile {
+    static FILE: OnceLock<ScoreFile> = OnceLock::new();
+    FILE.get_or_init(|| {
+        toml::from_str(SCORES.1)
+            .unwrap_or_else(|e| panic!("{} (embedded at build time): {e}", SCORES.0))
+    })
+}
+
+/// The paper's score of `method` on `problem`'s `split` tasks (mean ± std over its three
+/// seeds), if the paper reports one.
+pub fn paper_score(problem: &str, split: Split, method: Method) -> Option<MeanStd> {
+    let table = match split {
+        Split::Test => &file().unseen,
+        Split::Train => &file().seen,
+    };
+    let [mean, std] = *table.get(problem)?.get(&method)?;
+    Some(MeanStd { mean, std, n: 3 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_score_file_parses_and_holds_the_papers_cells() {
+        let tl = paper_score("maze2d", Split::Test, Method::TaskLearnedDt).unwrap();
+        assert_eq!((tl.mean, tl.std), (23.00, 2.56));
+        let push = paper_score("ml1-push", Split::Train, Method::Dt).unwrap();
+        assert_eq!((push.mean, push.std), (101.94, 3.48));
+        assert!(paper_score("ml10", Split::Test, Method::Dt).is_none());
+        assert!(paper_score("maze2d", Split::Train, Method::TaskDt).is_none());
+        let cells: usize = file()
+            .unseen
+            .values()
+            .chain(file().seen.values())
+            .map(BTreeMap::len)
+            .sum();
+        assert_eq!(cells, 7 * 5 - 2 + 5 * 5);
+    }
+}

@@ -59,6 +59,17 @@ fn info_lists_every_problem() {
     assert_eq!(maze["episode_len"], 600);
     assert_eq!(maze["test_tasks"], serde_json::json!([1, 6, 10, 12, 25]));
     assert_eq!(maze["train_tasks"].as_array().unwrap().len(), 21);
+    assert_eq!(maze["episode_end"], "success");
+    // The minimalist-prompt author's ML1 splits and episode lengths (max_path_length + 1).
+    for (id, test, len) in [
+        ("ml1-reach", [8, 17, 26, 30, 40], 501),
+        ("ml1-push", [4, 11, 24, 35, 45], 501),
+        ("ml1-pick-place", [2, 19, 28, 32, 46], 101),
+    ] {
+        let p = lines.iter().find(|l| l["id"] == id).unwrap();
+        assert_eq!(p["test_tasks"], serde_json::json!(test), "{id}");
+        assert_eq!((p["episode_len"].clone(), p["episode_end"].clone()), (len.into(), "success".into()));
+    }
     let table = mpdt(&["info"]);
     assert!(String::from_utf8_lossy(&table.stdout).contains("not implemented yet"));
 }
@@ -302,4 +313,57 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
         ],
         "unknown preset 'huge'",
     );
+}
+
+/// Two identical `mpdt train` runs write byte-identical checkpoints; one byte flipped inside a
+/// stored tensor of one: `eval` and a resumed `train` refuse the file by name instead of using
+/// damaged weights, and leave it as it was.
+#[test]
+fn a_corrupted_checkpoint_is_refused_by_eval_and_training_resume() {
+    let root = tempfile::tempdir().unwrap();
+    let data = root.path().join("maze");
+    let d = data.to_str().unwrap();
+    let gen_args = [
+        "gen",
+        "--env",
+        "maze2d",
+        "--episodes",
+        "2",
+        "--prompt-episodes",
+        "1",
+        "--random-episodes",
+        "20",
+        "--out",
+        d,
+    ];
+    let ok = mpdt(&gen_args);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let run = root.path().join("run");
+    let r = run.to_str().unwrap();
+    let train = |iters: &'static str| -> Vec<&str> {
+        let mut args = vec!["train", "--data", d, "--method", "task-dt", "--iters", iters];
+        args.extend(["--steps-per-iter", "1", "--hidden", "16", "--layers", "1"]);
+        args.extend(["--batch-per-task", "1", "--out", r]);
+        args
+    };
+    let ok = mpdt(&train("1"));
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let checkpoint = run.join("checkpoint.safetensors");
+    let mut bytes = std::fs::read(&checkpoint).unwrap();
+    // an identical second run writes byte-identical files
+    let twin = root.path().join("twin");
+    let mut args = train("1");
+    *args.last_mut().unwrap() = twin.to_str().unwrap();
+    let ok = mpdt(&args);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    assert_eq!(std::fs::read(twin.join("checkpoint.safetensors")).unwrap(), bytes);
+    // the data section ends the file: its last bytes are a stored tensor's
+    let at = bytes.len() - 3;
+    bytes[at] ^= 0x10;
+    std::fs::write(&checkpoint, &bytes).unwrap();
+    let eval = ["eval", "--run", r, "--episodes", "1"];
+    fails_with_one_line(&eval, "checkpoint.safetensors");
+    fails_with_one_line(&eval, "sha256 mismatch");
+    fails_with_one_line(&train("2"), "checkpoint.safetensors: bad checkpoint: sha256 mismatch");
+    assert_eq!(std::fs::read(&checkpoint).unwrap(), bytes, "nothing overwritten");
 }

@@ -358,6 +358,12 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
     if cfg.episodes == 0 {
         return Err(DataError::Invalid("--episodes must be at least 1".into()));
     }
+    if cfg.random_episodes == 0 {
+        return Err(DataError::Invalid(
+            "--random-episodes must be at least 1: their mean return is R_random of the score"
+                .into(),
+        ));
+    }
     let end = cfg.episode_end.unwrap_or(spec.episode_end);
     spec.check_episode_end(end)?;
     let options = EnvOptions::default().reward(reward).episode_end(end);

@@ -93,7 +93,9 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Vec<Array>, DataError> {
     let bad = |m: String| DataError::malformed(path, m);
     let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
         .map_err(|e| bad(format!("not a zip archive: {e}")))?;
-    let mut arrays = Vec::with_capacity(zip.len());
+    // Sizes below come from the file's own headers; a corrupted one must not size an
+    // allocation beyond the bytes there are (np.savez stores entries uncompressed).
+    let mut arrays = Vec::with_capacity(zip.len().min(bytes.len() / 64));
     for i in 0..zip.len() {
         let mut entry = zip
             .by_index(i)
@@ -106,10 +108,25 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Vec<Array>, DataError> {
         else {
             continue;
         };
-        let mut raw = Vec::with_capacity(entry.size() as usize);
-        entry.read_to_end(&mut raw).map_err(DataError::io(path))?;
+        let mut raw = Vec::with_capacity((entry.size() as usize).min(bytes.len()));
+        (&mut entry)
+            .take(bytes.len() as u64 + 1)
+            .read_to_end(&mut raw)
+            .map_err(|e| bad(format!("array '{name}': {e}")))?;
+        if raw.len() > bytes.len() {
+            return Err(bad(format!(
+                "array '{name}' inflates beyond the archive (a compressed or corrupted entry)"
+            )));
+        }
         let npy = npyz::NpyFile::new(&raw[..]).map_err(|e| bad(format!("array '{name}': {e}")))?;
         let shape = npy.shape().to_vec();
+        let elements = shape.iter().try_fold(1u64, |n, &d| n.checked_mul(d));
+        if elements.is_none_or(|n| n > raw.len() as u64) {
+            return Err(bad(format!(
+                "array '{name}' claims shape {shape:?}, more elements than its {} bytes",
+                raw.len()
+            )));
+        }
         let dtype = npy.dtype();
         let data = match dtype.descr().as_str() {
             "'<f4'" => ArrayData::F32(

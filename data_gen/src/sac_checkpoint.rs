@@ -21,8 +21,8 @@ use crate::{DataError, TaskArrays};
 
 /// `format` of a learner checkpoint.
 const FORMAT: &str = "mpdt-sac-learner";
-/// `version` of the layout; bumped when it changes.
-const VERSION: u32 = 2;
+/// `version` of the layout; bumped when it changes (3: sealed with a sha256).
+const VERSION: u32 = 3;
 
 /// Writes `group`'s checkpoint to `path`, atomically; `obs_dim` is the environment's
 /// observation length (the learner's input also holds the conditioning).

@@ -6,7 +6,7 @@
 //! ROOT/streams/task_NN.checkpoint.safetensors  per-task mode: task NN's learner mid-run
 //! ROOT/streams/learner_GG.checkpoint.safetensors  multi-task mode: learner GG mid-run
 //! ROOT/streams/task_NN.npz                     task NN's whole stream (D4RL arrays), once finished
-//! ROOT/streams/task_NN.json                    its step and fault counts
+//! ROOT/streams/task_NN.json                    its step and fault counts and the npz's sha256
 //! ```
 //!
 //! Resuming: opening a root with the same settings keeps what is there; a finished learner's
@@ -26,7 +26,7 @@ use indicatif::ProgressBar;
 use physics_envs::{EnvOptions, Problem, ProblemSpec, RewardVariant, problem};
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::write_atomic;
+use crate::dataset::{sha256_hex, write_atomic};
 use crate::sac_gen::SacMode;
 use crate::sac_stream::{GroupLearner, LearnerStream};
 use crate::{DataError, SacGenConfig, TaskArrays, npz, sac_checkpoint};
@@ -51,11 +51,14 @@ impl SacProgress {
     }
 }
 
-/// Step and fault counts of a finished stream (`task_NN.json`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Step and fault counts of a finished stream (`task_NN.json`), and the sha256 of its
+/// `task_NN.npz`, verified when the stream is loaded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct StreamMeta {
     env_steps: u64,
     faulted: usize,
+    sha256: String,
 }
 
 /// `wall.json`.
@@ -273,10 +276,12 @@ impl Streams {
         for t in &learner.tasks {
             let (data_path, meta_path) = (self.path(t.task, "npz"), self.path(t.task, "json"));
             let arrays = TaskArrays::from_episodes(&t.stream.episodes, obs_dim, act_dim);
-            write_atomic(&data_path, &npz::encode(&arrays.to_arrays(), &data_path)?)?;
+            let bytes = npz::encode(&arrays.to_arrays(), &data_path)?;
+            write_atomic(&data_path, &bytes)?;
             let meta = StreamMeta {
                 env_steps: t.stream.env_steps,
                 faulted: t.stream.faulted,
+                sha256: sha256_hex(&bytes),
             };
             let json = serde_json::to_vec_pretty(&meta).expect("stream meta serialises");
             write_atomic(&meta_path, &json)?;
@@ -318,6 +323,14 @@ impl Streams {
         let meta: StreamMeta = serde_json::from_str(&text)
             .map_err(|e| DataError::malformed(meta_path, e.to_string()))?;
         let bytes = fs::read(data_path).map_err(DataError::io(data_path))?;
+        let actual = sha256_hex(&bytes);
+        if actual != meta.sha256 {
+            return Err(DataError::Checksum {
+                path: data_path.clone(),
+                expected: meta.sha256,
+                actual,
+            });
+        }
         let arrays = npz::decode(&bytes, data_path)?;
         let data = TaskArrays::from_arrays(arrays, spec.obs_dim, spec.act_dim, data_path)?;
         Ok(LearnerStream {

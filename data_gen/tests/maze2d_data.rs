@@ -10,7 +10,7 @@ use data_gen::{DataError, Dataset, GenConfig, Quality, generate};
 use indicatif::ProgressBar;
 use physics_envs::seeding::derive_seed;
 use physics_envs::tasks::maze_goal::Maze2d;
-use physics_envs::{EnvOptions, Problem, Split};
+use physics_envs::{EnvOptions, EpisodeEnd, Problem, Split};
 use rayon::prelude::*;
 
 fn small(seed: u64) -> GenConfig {
@@ -22,15 +22,17 @@ fn small(seed: u64) -> GenConfig {
 }
 
 /// The D4RL controller solves (within 0.1 of the goal, slow) every one of the 26 goals from
-/// random starts in at least 95 % of 600-step episodes; the recorded episode ends at that step.
+/// random starts in at least 95 % of 600-step episodes when only the time limit ends them; the
+/// recorded episode ends at that step.
 #[test]
 fn expert_reaches_every_goal() {
     let maze = Maze2d::load().unwrap();
     let episodes = 20;
+    let options = EnvOptions::default().episode_end(EpisodeEnd::TimeLimit);
     let rates: Vec<(usize, f32)> = (0..maze.spec().tasks.len())
         .into_par_iter()
         .map(|task| {
-            let mut env = maze.make_env(task, EnvOptions::default()).unwrap();
+            let mut env = maze.make_env(task, options).unwrap();
             let mut expert = WaypointExpert::new(maze.layout().clone());
             let solved = (0..episodes)
                 .filter(|&e| {
@@ -114,32 +116,27 @@ fn manifest_and_data_agree() {
         assert_eq!(eps.len(), 3);
         let goal = [t.param[0], t.param[1]];
         for e in &eps {
-            // Stored episodes end where the expert reports the goal solved: within 0.1 of it.
+            // Stored episodes end at the first entry into the goal region (radius 0.5), the
+            // default episode end, with the sparse reward 1 there and 0 before.
             assert!(
                 e.len() < 600 && e.terminated,
                 "task {}: {} steps",
                 t.index,
                 e.len()
             );
+            let dist = |o: &[f32]| ((o[0] - goal[0]).powi(2) + (o[1] - goal[1]).powi(2)).sqrt();
             let last = &e.observations[e.observations.len() - 4..];
-            let dist = ((last[0] - goal[0]).powi(2) + (last[1] - goal[1]).powi(2)).sqrt();
-            assert!(dist < 0.1, "task {}: ends {dist} from the goal", t.index);
+            assert!(dist(last) < 0.6, "task {}: ends {} from the goal", t.index, dist(last));
+            assert_eq!(e.ret(), 1.0, "task {}", t.index);
+            assert_eq!(*e.rewards.last().unwrap(), 1.0);
         }
+        // R_expert (the best stored return) is 1; R_random the random policy's success rate.
         let max = eps.iter().map(|e| e.ret()).fold(f32::MIN, f32::max);
         assert_eq!(max, t.return_max);
         assert!(
-            t.full_return_max >= t.return_max && t.full_return_mean > 300.0,
-            "task {}: full-length returns {} (max {}) vs stored max {}",
+            (0.0..1.0).contains(&t.random_return),
+            "task {}: R_random {}",
             t.index,
-            t.full_return_mean,
-            t.full_return_max,
-            t.return_max
-        );
-        assert!(
-            t.full_return_max > t.random_return,
-            "task {}: expert {} vs random {}",
-            t.index,
-            t.full_return_max,
             t.random_return
         );
         assert_eq!(ds.prompts(t.index).unwrap().episodes().len(), 2);

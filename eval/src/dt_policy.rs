@@ -23,7 +23,8 @@ pub struct DtPolicy {
 impl DtPolicy {
     /// Prepares `policy` for `tasks`. `tasks[i].prompts` must hold the task's prompt set when the
     /// model is a Trajectory-DT: one prompt per task is sampled with `seed` and reused for all
-    /// of its episodes (Prompt-DT's evaluation protocol); main trajectories are never read.
+    /// of its episodes of this evaluation round (the author's `get_prompt_eval`; a new round
+    /// passes a new seed and so draws a new prompt); main trajectories are never read.
     pub fn new(policy: Policy, tasks: &[TaskData], seed: u64) -> Result<Self, EvalError> {
         let kind = policy.model.config.prompt;
         let mut prompts = BTreeMap::new();
@@ -47,6 +48,13 @@ impl DtPolicy {
             actions: Vec::new(),
             timesteps: Vec::new(),
         })
+    }
+}
+
+impl DtPolicy {
+    /// The Trajectory-DT prompt drawn for `task` (`None` for the other methods).
+    pub fn prompt(&self, task: usize) -> Option<&PromptBatch<f32>> {
+        self.prompts.get(&task)
     }
 }
 
@@ -89,5 +97,61 @@ impl BatchPolicy for DtPolicy {
         self.policy
             .act(&model_contexts)
             .map_err(|e| EvalError::Policy(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use model::{DecisionTransformer, ModelConfig, StateStats, TrainConfig, Trajectory};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    /// A task whose five prompt episodes differ in every action.
+    fn task() -> TaskData {
+        let episode = |k: usize| Trajectory {
+            observations: vec![k as f32; 6 * 2],
+            actions: vec![k as f32 / 10.0; 6],
+            rewards: vec![1.0; 6],
+        };
+        TaskData {
+            index: 3,
+            param: vec![0.5],
+            trajectories: Vec::new(),
+            prompts: (0..5).map(episode).collect(),
+        }
+    }
+
+    #[test]
+    fn trajectory_dt_draws_a_fresh_prompt_per_round_and_the_same_for_a_seed() {
+        let config = ModelConfig::new(2, 1, 1)
+            .hidden(8)
+            .layers(1)
+            .context(4)
+            .prompt(PromptKind::TrajectoryDt {
+                episodes: 1,
+                steps: 2,
+            });
+        let model = DecisionTransformer::new(config.clone(), &mut ChaCha8Rng::seed_from_u64(0))
+            .unwrap();
+        let stats = StateStats {
+            mean: vec![0.0; 2],
+            std: vec![1.0; 2],
+        };
+        let drawn = |seed: u64| {
+            let policy = Policy::new(
+                model.clone(),
+                stats.clone(),
+                TrainConfig::new(config.clone()),
+            );
+            let dt = DtPolicy::new(policy, &[task()], seed).unwrap();
+            dt.prompt(3).unwrap().actions.clone()
+        };
+        assert_eq!(drawn(7), drawn(7), "one seed, one prompt");
+        let rounds: std::collections::BTreeSet<Vec<u32>> = (0..20)
+            .map(|round| drawn(round).iter().map(|a| a.to_bits()).collect())
+            .collect();
+        assert!(rounds.len() >= 3, "{} distinct prompts in 20 rounds", rounds.len());
     }
 }

@@ -3,7 +3,10 @@
 use serde::{Deserialize, Serialize};
 
 /// The two reference returns of a task: R_random (mean of 100 uniform-random episodes) and
-/// R_expert (the best return of the task's expert episodes, played to the time limit).
+/// R_expert (the best return among the task's stored expert episodes). Both episodes end as the
+/// evaluation's do, so R_random may exceed R_expert (ML1-Reach: a random arm never succeeds and
+/// collects reward for all 501 steps, the expert succeeds within 50); the score is then still
+/// 100 at the expert's return and 0 at random's, and higher for a shorter success.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ScoreRefs {
     /// R_random.
@@ -14,7 +17,8 @@ pub struct ScoreRefs {
 
 /// `100·(R − R_random)/(R_expert − R_random)` (the minimalist-prompt authors'
 /// `compute_episode_length_normalized_score`; D4RL `get_normalized_score` × 100).
-/// Returns `None` when the references coincide and the score is undefined.
+/// Returns `None` when the references coincide and the score is undefined; a negative span is
+/// kept, as the author's code keeps it.
 pub fn normalized_score(ret: f32, refs: ScoreRefs) -> Option<f32> {
     let span = refs.expert - refs.random;
     (span.abs() > f32::EPSILON).then(|| 100.0 * (ret - refs.random) / span)

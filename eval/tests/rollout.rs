@@ -5,7 +5,7 @@
 use physics_envs::seeding::derive_seed;
 use physics_envs::time_limit::TimeLimit;
 use physics_envs::{
-    Env, EnvError, EnvOptions, Fault, Privileged, Problem, ProblemError, ProblemSpec,
+    EpisodeEnd, Env, EnvError, EnvOptions, Fault, Privileged, Problem, ProblemError, ProblemSpec,
     RewardVariant, Split, Step, Task,
 };
 
@@ -38,6 +38,7 @@ impl MockProblem {
                 act_dim: 1,
                 task_dim: 2,
                 episode_len: 10,
+                episode_end: EpisodeEnd::TimeLimit,
                 tasks: vec![
                     task(0, Split::Train),
                     task(1, Split::Test),

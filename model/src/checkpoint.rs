@@ -2,25 +2,27 @@
 //!
 //! Tensors: every parameter under its dotted name (`blocks.0.attn.qkv.weight`, `prompt_z.state`),
 //! `optimizer.m.<name>` / `optimizer.v.<name>`, `state_stats.mean` / `state_stats.std`. Metadata
-//! (strings): `format = mpdt-dt`, `version = 1`, `model_config` and `train_config` (JSON),
-//! `iteration`, `step`, `adam_step`, `seed`, `rtg_scale`. The sampler and dropout RNGs are pure
-//! functions of `(seed, step)`, so `seed` and `step` are the complete RNG state. Written to a
-//! temporary file in the same directory and renamed, so a crash never leaves a torn checkpoint.
+//! (strings): `format = mpdt-dt`, `version = 2`, `model_config` and `train_config` (JSON),
+//! `iteration`, `step`, `adam_step`, `seed`, `rtg_scale`, and `sha256` over all of it
+//! ([`crate::sealed`]: verified on every load, the header sorted so identical runs write
+//! identical bytes). The sampler and dropout RNGs are pure functions of `(seed, step)`, so
+//! `seed` and `step` are the complete RNG state. Written to a temporary file in the same
+//! directory and renamed, so a crash never leaves a torn checkpoint.
 
 use crate::adamw::AdamW;
 use crate::data::StateStats;
 use crate::decision_transformer::DecisionTransformer;
 use crate::error::{ModelError, Result};
 use crate::trainer::TrainConfig;
-use safetensors::SafeTensors;
+use crate::sealed;
 use safetensors::tensor::{Dtype, TensorView};
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Format tag in the metadata.
 const FORMAT: &str = "mpdt-dt";
-/// Format version; bump on layout changes.
-const VERSION: &str = "1";
+/// Format version; bump on layout changes (2: sealed with a sha256).
+const VERSION: &str = "2";
 
 /// Everything a checkpoint holds.
 #[derive(Clone, Debug)]
@@ -92,7 +94,7 @@ impl Checkpoint {
             .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
             .collect::<std::result::Result<Vec<_>, _>>()
             .map_err(|e| bad(path, e.to_string()))?;
-        let meta: HashMap<String, String> = [
+        let meta: BTreeMap<String, String> = [
             ("format", FORMAT.to_string()),
             ("version", VERSION.to_string()),
             ("model_config", to_json(&self.model.config)),
@@ -106,8 +108,7 @@ impl Checkpoint {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect();
-        let data =
-            safetensors::serialize(views, Some(meta)).map_err(|e| bad(path, e.to_string()))?;
+        let data = sealed::seal(views, meta, path)?;
         let tmp = path.with_extension("safetensors.tmp");
         std::fs::write(&tmp, data).map_err(|e| ModelError::io(&tmp, e))?;
         std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
@@ -116,12 +117,7 @@ impl Checkpoint {
     /// Reads a checkpoint written by [`Checkpoint::save`].
     pub fn load(path: &Path) -> Result<Self> {
         let data = std::fs::read(path).map_err(|e| ModelError::io(path, e))?;
-        let (_, header) =
-            SafeTensors::read_metadata(&data).map_err(|e| bad(path, e.to_string()))?;
-        let meta = header
-            .metadata()
-            .clone()
-            .ok_or_else(|| bad(path, "no metadata"))?;
+        let (st, meta) = sealed::open(&data, path)?;
         let get = |k: &str| {
             meta.get(k)
                 .ok_or_else(|| bad(path, format!("metadata key `{k}` missing")))
@@ -143,7 +139,6 @@ impl Checkpoint {
         };
         let train_config: TrainConfig = serde_json::from_str(get("train_config")?)
             .map_err(|e| bad(path, format!("train_config: {e}")))?;
-        let st = SafeTensors::deserialize(&data).map_err(|e| bad(path, e.to_string()))?;
         let read = |name: &str, out: &mut [f32]| -> Result<()> {
             let t = st
                 .tensor(name)

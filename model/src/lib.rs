@@ -40,6 +40,7 @@ mod prompt;
 pub mod sac;
 mod sampler;
 mod scalar;
+pub mod sealed;
 mod synthetic;
 mod tokens;
 mod trainer;

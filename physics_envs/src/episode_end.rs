@@ -88,3 +88,59 @@ impl<E: Env> Env for EndAtSuccess<E> {
         self.inner.privileged()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Succeeds at steps 3 and 4 (1-based), never terminates by itself.
+    struct Counter(usize);
+
+    impl Env for Counter {
+        fn obs_dim(&self) -> usize {
+            1
+        }
+
+        fn act_dim(&self) -> usize {
+            1
+        }
+
+        fn reset(&mut self, _seed: u64) -> Vec<f32> {
+            self.0 = 0;
+            vec![0.0]
+        }
+
+        fn step(&mut self, _action: &[f32]) -> Result<Step, EnvError> {
+            self.0 += 1;
+            Ok(Step {
+                obs: vec![self.0 as f32],
+                reward: 1.0,
+                terminated: false,
+                truncated: false,
+                success: (3..=4).contains(&self.0),
+                fault: None,
+            })
+        }
+
+        fn privileged(&self) -> Privileged {
+            Privileged {
+                qpos: Vec::new(),
+                qvel: Vec::new(),
+                goal: Vec::new(),
+            }
+        }
+    }
+
+    #[test]
+    fn the_first_success_terminates_and_names_round_trip() {
+        let mut env = EndAtSuccess::new(Counter(0));
+        env.reset(0);
+        let ends: Vec<bool> = (0..3).map(|_| env.step(&[0.0]).unwrap().terminated).collect();
+        assert_eq!(ends, [false, false, true]);
+        for end in EpisodeEnd::ALL {
+            assert_eq!(end.id().parse::<EpisodeEnd>().unwrap(), end);
+        }
+        let err = "never".parse::<EpisodeEnd>().unwrap_err();
+        assert!(err.contains("'never'") && err.contains("time-limit"), "{err}");
+    }
+}

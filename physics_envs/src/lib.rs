@@ -12,6 +12,7 @@ pub mod env;
 pub mod episode_end;
 pub mod error;
 pub mod maze_layout;
+pub mod mutation;
 pub mod problem;
 pub mod robots;
 pub mod seeding;

@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use physics_envs::robots::sawyer::{ARM_JOINTS, SawyerModel, SawyerScene, SceneParams};
 use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
-use physics_envs::{Env, EnvOptions, Split, problem};
+use physics_envs::{Env, EnvOptions, EpisodeEnd, Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::Vector;
@@ -248,7 +248,15 @@ fn ml1_tasks_splits_and_observations() {
         assert_eq!((spec.obs_dim, spec.act_dim, spec.task_dim), (39, 4, 3));
         assert_eq!(spec.tasks.len(), 50);
         let test: Vec<usize> = spec.tasks_in(Split::Test).map(|t| t.index).collect();
-        assert_eq!(test, [11, 17, 25, 36, 41]);
+        // The author's gen_splits.py recipe (seeds: pick-place 1, push 2, reach 8).
+        let (author, len) = match kind {
+            Ml1Kind::Reach => ([8, 17, 26, 30, 40], 501),
+            Ml1Kind::Push => ([4, 11, 24, 35, 45], 501),
+            Ml1Kind::PickPlace => ([2, 19, 28, 32, 46], 101),
+        };
+        assert_eq!(test, author, "{}", kind.id());
+        assert_eq!(spec.episode_len, len);
+        assert_eq!(spec.episode_end, EpisodeEnd::Success);
         assert_eq!(spec.tasks[0].param[..2], [0.0078, 0.8419]);
         let z = spec.tasks[0].param[2];
         match kind {
@@ -272,16 +280,58 @@ fn ml1_tasks_splits_and_observations() {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let mut wrapped = p.make_env(3, EnvOptions::default()).unwrap();
         let mut prev = wrapped.reset(1);
-        for t in 0..500 {
+        for t in 0..len {
             let a: Vec<f32> = (0..4).map(|_| rng.random_range(-1.0..=1.0)).collect();
             let step = wrapped.step(&a).unwrap();
             assert!(step.fault.is_none());
             assert_eq!(step.obs[36..39], [0.0; 3]);
             assert_eq!(step.obs[18..36], prev[..18]);
             assert!((0.0..=10.0).contains(&step.reward));
-            assert_eq!(step.truncated, t == 499);
+            assert_eq!(step.terminated, step.success);
+            assert_eq!(step.truncated, t + 1 == len);
+            if step.done() {
+                break;
+            }
             prev = step.obs;
         }
         assert_eq!(env.privileged().goal, spec.tasks[3].param);
     }
+}
+
+/// Steers the hand of reach task `task` straight to the hidden goal: the first step whose
+/// success test holds ends the episode (`terminated`, the author's Meta-World copy), a further
+/// step is refused, and under `EpisodeEnd::TimeLimit` the same episode runs on.
+#[test]
+fn ml1_episodes_end_at_the_first_success() {
+    let p = problem("ml1-reach").unwrap();
+    let run = |options: EnvOptions| {
+        let mut env = p.make_env(8, options).unwrap();
+        let goal = env.privileged().goal;
+        let mut obs = env.reset(0);
+        let mut steps = Vec::new();
+        for _ in 0..p.spec().episode_len {
+            let a: Vec<f32> = (0..3)
+                .map(|k| (10.0 * (goal[k] - obs[k])).clamp(-1.0, 1.0))
+                .chain([0.0])
+                .collect();
+            let step = env.step(&a).unwrap();
+            obs = step.obs.clone();
+            let done = step.done();
+            steps.push(step);
+            if done {
+                break;
+            }
+        }
+        (env, steps)
+    };
+    let (mut env, steps) = run(EnvOptions::default());
+    let first = steps.iter().position(|s| s.success).expect("the hand reaches the goal");
+    assert_eq!(steps.len(), first + 1, "the episode ends at the first success");
+    assert!(steps[first].terminated && !steps[first].truncated);
+    assert!(first < 100, "{first} steps");
+    assert!(env.step(&[0.0; 4]).is_err(), "a finished episode refuses steps");
+    let (_, long) = run(EnvOptions::default().episode_end(EpisodeEnd::TimeLimit));
+    assert_eq!(long.len(), 501);
+    assert!(long.iter().all(|s| !s.terminated));
+    assert!(long[first].success && long[500].truncated);
 }

@@ -185,3 +185,39 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use data_gen::{GenConfig, Quality, generate};
+    use indicatif::ProgressBar;
+
+    use super::*;
+
+    /// The author's normaliser on a tiny dataset: R_expert and the target return are the best
+    /// stored expert return, R_random the manifest's random mean, and the evaluation ends its
+    /// episodes as the dataset's did.
+    #[test]
+    fn score_references_are_the_best_stored_return_and_the_random_mean() {
+        let root = tempfile::tempdir().unwrap();
+        let cfg = GenConfig::new("maze2d", Quality::Expert)
+            .episodes(3)
+            .prompt_episodes(1)
+            .random_episodes(5)
+            .seed(4);
+        generate(&cfg, root.path(), &ProgressBar::hidden()).unwrap();
+        let dataset = Dataset::open(root.path()).unwrap();
+        let inputs = EvalInputs::load(&dataset, Split::Test, false).unwrap();
+        assert_eq!(inputs.tasks.len(), 5);
+        for t in &inputs.tasks {
+            let record = dataset.manifest().task(t.index).unwrap();
+            let stored = dataset.task(t.index).unwrap().episodes();
+            let best = stored.iter().map(|e| e.ret()).fold(f32::MIN, f32::max);
+            assert_eq!((t.refs.expert, t.target_return), (best, best));
+            assert_eq!(t.refs.random, record.random_return);
+        }
+        assert_eq!(
+            inputs.options.episode_end,
+            Some(dataset.manifest().episode_end)
+        );
+    }
+}

@@ -20,8 +20,8 @@ fn indices(spec: &physics_envs::ProblemSpec, split: Split) -> Vec<usize> {
 pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     if !args.json {
         println!(
-            "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:>6} {:>5}  test tasks",
-            "id", "name", "obs", "act", "dimc", "ep_len", "train", "test"
+            "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:<10} {:>6} {:>5}  test tasks",
+            "id", "name", "obs", "act", "dimc", "ep_len", "ends_at", "train", "test"
         );
     }
     for id in PROBLEM_IDS {
@@ -33,19 +33,20 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
                     let line = json!({
                         "id": s.id, "name": s.name, "implemented": true, "obs_dim": s.obs_dim,
                         "act_dim": s.act_dim, "task_dim": s.task_dim, "episode_len": s.episode_len,
-                        "train_tasks": train, "test_tasks": test,
+                        "episode_end": s.episode_end, "train_tasks": train, "test_tasks": test,
                         "reward_variants": s.reward_variants, "rtg_scale": s.rtg_scale,
                     });
                     println!("{line}");
                 } else {
                     println!(
-                        "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:>6} {:>5}  {:?}",
+                        "{:<15} {:<16} {:>4} {:>4} {:>4} {:>6} {:<10} {:>6} {:>5}  {:?}",
                         s.id,
                         s.name,
                         s.obs_dim,
                         s.act_dim,
                         s.task_dim,
                         s.episode_len,
+                        s.episode_end.id(),
                         train.len(),
                         test.len(),
                         test

@@ -304,3 +304,46 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use std::panic::{AssertUnwindSafe, catch_unwind};
+
+    use data_gen::{GenConfig, Quality, generate};
+    use indicatif::ProgressBar;
+    use physics_envs::mutation::Mutator;
+
+    use super::*;
+
+    /// `config.toml` under seeded byte mutations: every mutated file is an error naming it or
+    /// a configuration, never a panic.
+    #[test]
+    fn config_toml_mutations_give_errors_not_panics() {
+        let root = tempfile::tempdir().unwrap();
+        let data = root.path().join("d");
+        let cfg = GenConfig::new("maze2d", Quality::Expert)
+            .episodes(1)
+            .prompt_episodes(1)
+            .random_episodes(1);
+        generate(&cfg, &data, &ProgressBar::hidden()).unwrap();
+        let dataset = Dataset::open(&data).unwrap();
+        let args = TrainArgs {
+            method: "task-learned-dt".into(),
+            ..TrainArgs::defaults(data.clone(), root.path().join("run"))
+        };
+        let config = run_config(&args, &dataset).unwrap();
+        let run = root.path().join("run");
+        prepare_run_dir(&run, &config).unwrap();
+        assert_eq!(load_run_config(&run).unwrap(), config);
+        let text = std::fs::read(config_path(&run)).unwrap();
+        let mutator = Mutator::new(text, 0x70e1);
+        for case in 0..3000 {
+            std::fs::write(config_path(&run), mutator.case(case)).unwrap();
+            match catch_unwind(AssertUnwindSafe(|| load_run_config(&run))) {
+                Err(_) => panic!("config.toml mutation case {case} panicked"),
+                Ok(Err(e)) => assert!(format!("{e:#}").contains("config.toml"), "{e:#}"),
+                Ok(Ok(_)) => {}
+            }
+        }
+    }
+}

@@ -1,8 +1,8 @@
 //! A learner's complete training state, for checkpoints that resume bit-exactly.
 //!
-//! [`StateFile`] is a bag of named `f32` tensors and metadata strings, stored as one
-//! safetensors file (1-d `F32` tensors; integers, the RNG position and the config as JSON in the
-//! metadata). [`Sac::save_state`] puts under `sac.` keys everything that decides the learner's
+//! [`StateFile`] is a bag of named `f32` tensors and metadata strings, stored as one sealed
+//! safetensors file ([`crate::sealed`]: 1-d `F32` tensors; integers, the RNG position and the
+//! config as JSON in the metadata; a sha256 verified on every read). [`Sac::save_state`] puts under `sac.` keys everything that decides the learner's
 //! future: actor and critic parameters, the target critics, the three Adam states, log α, the
 //! replay buffer and its write position, the ChaCha8 generator's key, stream and word position,
 //! and the step count. Forward caches, gradient buffers and the minibatch are scratch that
@@ -10,20 +10,20 @@
 //! under another prefix (data_gen stores the recorded episodes beside the learner) and reads
 //! them back from the same file.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fmt::Display;
 use std::path::PathBuf;
 use std::str::FromStr;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use safetensors::SafeTensors;
 use safetensors::tensor::{Dtype, TensorView};
 
 use super::config::SacConfig;
 use super::learner::Sac;
 use crate::adamw::AdamW;
 use crate::error::{ModelError, Result};
+use crate::sealed;
 
 /// Named tensors and metadata of one state file; `path` names it in errors.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,21 +67,16 @@ impl StateFile {
             })
             .collect::<std::result::Result<Vec<_>, _>>()
             .map_err(|e| self.bad(e.to_string()))?;
-        let meta: HashMap<String, String> = self.meta.clone().into_iter().collect();
-        safetensors::serialize(views, Some(meta)).map_err(|e| self.bad(e.to_string()))
+        let views = views.into_iter().map(|(n, v)| (n.to_string(), v)).collect();
+        sealed::seal(views, self.meta.clone(), &self.path)
     }
 
-    /// Parses bytes written by [`Self::to_bytes`]; `path` names the file in errors.
+    /// Parses and verifies bytes written by [`Self::to_bytes`] ([`sealed::open`]); `path`
+    /// names the file in errors.
     pub fn from_bytes(bytes: &[u8], path: impl Into<PathBuf>) -> Result<Self> {
         let mut out = Self::new(path);
-        let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| out.bad(e.to_string()))?;
-        out.meta = header
-            .metadata()
-            .clone()
-            .unwrap_or_default()
-            .into_iter()
-            .collect();
-        let st = SafeTensors::deserialize(bytes).map_err(|e| out.bad(e.to_string()))?;
+        let (st, meta) = sealed::open(bytes, &out.path)?;
+        out.meta = meta;
         for (name, view) in st.tensors() {
             if view.dtype() != Dtype::F32 || view.shape().len() != 1 {
                 return Err(out.bad(format!(

@@ -199,7 +199,12 @@ pub struct SceneParams {
 impl SceneParams {
     /// Parses the embedded `assets/sawyer/scene.toml`.
     pub fn load() -> Result<Self, ProblemError> {
-        parse_toml(SAWYER_SCENE)
+        Self::parse(SAWYER_SCENE.1)
+    }
+
+    /// Parses a scene file's text (errors name `assets/sawyer/scene.toml`).
+    pub fn parse(text: &str) -> Result<Self, ProblemError> {
+        parse_toml((SAWYER_SCENE.0, text))
     }
 
     /// These parameters with `problem`'s `[solver.<id>]` settings, where the file has them.
@@ -267,8 +272,14 @@ impl SawyerModel {
 
     /// The embedded URDF with scene parameters `params` (for calibration and tests).
     pub fn with_params(params: SceneParams) -> Result<Self, ProblemError> {
+        Self::from_urdf(SAWYER_URDF.1, params)
+    }
+
+    /// The arm of URDF text `xml` (errors name `assets/sawyer/sawyer.urdf`) in the scene of
+    /// `params`.
+    pub fn from_urdf(xml: &str, params: SceneParams) -> Result<Self, ProblemError> {
         let (mut robot, urdf) =
-            load_urdf(SAWYER_URDF.1, &params).map_err(|message| ProblemError::Asset {
+            load_urdf(xml, &params).map_err(|message| ProblemError::Asset {
                 file: SAWYER_URDF.0.to_string(),
                 message,
             })?;

@@ -68,7 +68,10 @@ fn info_lists_every_problem() {
     ] {
         let p = lines.iter().find(|l| l["id"] == id).unwrap();
         assert_eq!(p["test_tasks"], serde_json::json!(test), "{id}");
-        assert_eq!((p["episode_len"].clone(), p["episode_end"].clone()), (len.into(), "success".into()));
+        assert_eq!(
+            (p["episode_len"].clone(), p["episode_end"].clone()),
+            (len.into(), "success".into())
+        );
     }
     let table = mpdt(&["info"]);
     assert!(String::from_utf8_lossy(&table.stdout).contains("not implemented yet"));
@@ -323,25 +326,25 @@ fn a_corrupted_checkpoint_is_refused_by_eval_and_training_resume() {
     let root = tempfile::tempdir().unwrap();
     let data = root.path().join("maze");
     let d = data.to_str().unwrap();
-    let gen_args = [
+    // 20 random episodes: enough for R_random (a success rate here) to stay below R_expert = 1
+    let ok = mpdt(&[
         "gen",
         "--env",
         "maze2d",
         "--episodes",
         "2",
-        "--prompt-episodes",
-        "1",
         "--random-episodes",
         "20",
         "--out",
         d,
-    ];
-    let ok = mpdt(&gen_args);
+    ]);
     assert!(ok.status.success(), "{}", stderr(&ok));
     let run = root.path().join("run");
     let r = run.to_str().unwrap();
     let train = |iters: &'static str| -> Vec<&str> {
-        let mut args = vec!["train", "--data", d, "--method", "task-dt", "--iters", iters];
+        let mut args = vec![
+            "train", "--data", d, "--method", "task-dt", "--iters", iters,
+        ];
         args.extend(["--steps-per-iter", "1", "--hidden", "16", "--layers", "1"]);
         args.extend(["--batch-per-task", "1", "--out", r]);
         args
@@ -356,7 +359,10 @@ fn a_corrupted_checkpoint_is_refused_by_eval_and_training_resume() {
     *args.last_mut().unwrap() = twin.to_str().unwrap();
     let ok = mpdt(&args);
     assert!(ok.status.success(), "{}", stderr(&ok));
-    assert_eq!(std::fs::read(twin.join("checkpoint.safetensors")).unwrap(), bytes);
+    assert_eq!(
+        std::fs::read(twin.join("checkpoint.safetensors")).unwrap(),
+        bytes
+    );
     // the data section ends the file: its last bytes are a stored tensor's
     let at = bytes.len() - 3;
     bytes[at] ^= 0x10;
@@ -364,6 +370,14 @@ fn a_corrupted_checkpoint_is_refused_by_eval_and_training_resume() {
     let eval = ["eval", "--run", r, "--episodes", "1"];
     fails_with_one_line(&eval, "checkpoint.safetensors");
     fails_with_one_line(&eval, "sha256 mismatch");
-    fails_with_one_line(&train("2"), "checkpoint.safetensors: bad checkpoint: sha256 mismatch");
-    assert_eq!(std::fs::read(&checkpoint).unwrap(), bytes, "nothing overwritten");
+    // the same command again resumes the run, which loads the checkpoint first
+    fails_with_one_line(
+        &train("1"),
+        "checkpoint.safetensors: bad checkpoint: sha256 mismatch",
+    );
+    assert_eq!(
+        std::fs::read(&checkpoint).unwrap(),
+        bytes,
+        "nothing overwritten"
+    );
 }

@@ -5,7 +5,9 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use model::{AdamW, Checkpoint, DecisionTransformer, ModelConfig, PromptKind, StateStats, TrainConfig};
+use model::{
+    AdamW, Checkpoint, DecisionTransformer, ModelConfig, PromptKind, StateStats, TrainConfig,
+};
 use physics_envs::mutation::Mutator;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -17,7 +19,8 @@ fn checkpoint_mutations_are_refused_by_name_never_a_panic() {
         .layers(1)
         .context(5)
         .prompt(PromptKind::TaskLearnedDt { tokens: 2 });
-    let model = DecisionTransformer::new(config.clone(), &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+    let model =
+        DecisionTransformer::new(config.clone(), &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
     let optimizer = AdamW::new(model.params.len());
     let checkpoint = Checkpoint {
         model,
@@ -43,7 +46,10 @@ fn checkpoint_mutations_are_refused_by_name_never_a_panic() {
         match catch_unwind(AssertUnwindSafe(|| Checkpoint::load(&path))) {
             Err(_) => panic!("checkpoint mutation case {case} panicked"),
             Ok(Err(e)) => {
-                assert!(e.to_string().contains("checkpoint.safetensors"), "case {case}: {e}");
+                assert!(
+                    e.to_string().contains("checkpoint.safetensors"),
+                    "case {case}: {e}"
+                );
                 refused += 1;
             }
             Ok(Ok(loaded)) => {

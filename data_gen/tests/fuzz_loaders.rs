@@ -11,7 +11,9 @@ use std::path::Path;
 
 use common::tiny;
 use data_gen::sac_streams::Streams;
-use data_gen::{Dataset, GenConfig, Quality, SacProgress, generate, generate_sac, npz, sac_checkpoint};
+use data_gen::{
+    Dataset, GenConfig, Quality, SacProgress, generate, generate_sac, npz, sac_checkpoint,
+};
 use indicatif::ProgressBar;
 use physics_envs::mutation::Mutator;
 
@@ -41,7 +43,9 @@ fn npz_and_manifest_mutations_give_errors_not_panics() {
     let dir = root.path().join("d");
     small_dataset(&dir);
     let task = fs::read(dir.join("task_00.npz")).unwrap();
-    survive("task_00.npz", &task, 4000, |b| npz::decode(b, Path::new("task_00.npz")));
+    survive("task_00.npz", &task, 4000, |b| {
+        npz::decode(b, Path::new("task_00.npz"))
+    });
     let manifest = fs::read(dir.join("manifest.json")).unwrap();
     let path = dir.join("manifest.json");
     survive("manifest.json", &manifest, 3000, |b| {
@@ -80,7 +84,11 @@ fn sac_checkpoint_mutations_give_errors_not_panics_and_a_flipped_byte_is_named()
         err.contains("task_01.checkpoint.safetensors") && err.contains("sha256 mismatch"),
         "{err}"
     );
-    assert_eq!(fs::read(&checkpoint).unwrap(), flipped, "nothing overwritten");
+    assert_eq!(
+        fs::read(&checkpoint).unwrap(),
+        flipped,
+        "nothing overwritten"
+    );
     fs::write(&checkpoint, &good).unwrap();
     let stream = root.path().join("streams/task_02.npz");
     let mut bytes = fs::read(&stream).unwrap();
@@ -90,5 +98,8 @@ fn sac_checkpoint_mutations_give_errors_not_panics_and_a_flipped_byte_is_named()
     let err = generate_sac(&cfg, &[Quality::Expert], root.path(), &progress)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("task_02.npz") && err.contains("sha256"), "{err}");
+    assert!(
+        err.contains("task_02.npz") && err.contains("sha256"),
+        "{err}"
+    );
 }

@@ -126,7 +126,12 @@ fn manifest_and_data_agree() {
             );
             let dist = |o: &[f32]| ((o[0] - goal[0]).powi(2) + (o[1] - goal[1]).powi(2)).sqrt();
             let last = &e.observations[e.observations.len() - 4..];
-            assert!(dist(last) < 0.6, "task {}: ends {} from the goal", t.index, dist(last));
+            assert!(
+                dist(last) < 0.6,
+                "task {}: ends {} from the goal",
+                t.index,
+                dist(last)
+            );
             assert_eq!(e.ret(), 1.0, "task {}", t.index);
             assert_eq!(*e.rewards.last().unwrap(), 1.0);
         }

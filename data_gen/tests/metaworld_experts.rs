@@ -30,7 +30,10 @@ fn run(
         (env, problem.spec().episode_len)
     } else {
         let kind = Ml1Kind::ALL.into_iter().find(|k| k.id() == id).unwrap();
-        (Box::new(Ml1::load(kind).unwrap().task_env(task).unwrap()), 500)
+        (
+            Box::new(Ml1::load(kind).unwrap().task_env(task).unwrap()),
+            500,
+        )
     };
     let mut expert = MetaWorldExpert::new(policy);
     let mut obs = env.reset(0);
@@ -162,7 +165,12 @@ fn ml1_expert_dataset_ends_at_the_first_success() {
         let episodes = arrays.episodes();
         assert_eq!(episodes.len(), 2);
         for e in &episodes {
-            assert!(e.terminated && e.len() < 100, "task {}: {} steps", t.index, e.len());
+            assert!(
+                e.terminated && e.len() < 100,
+                "task {}: {} steps",
+                t.index,
+                e.len()
+            );
         }
         assert!(arrays.timeouts.iter().all(|&x| !x));
         assert_eq!(t.success_rate, 1.0, "task {}", t.index);

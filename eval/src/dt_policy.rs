@@ -133,8 +133,8 @@ mod tests {
                 episodes: 1,
                 steps: 2,
             });
-        let model = DecisionTransformer::new(config.clone(), &mut ChaCha8Rng::seed_from_u64(0))
-            .unwrap();
+        let model =
+            DecisionTransformer::new(config.clone(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
         let stats = StateStats {
             mean: vec![0.0; 2],
             std: vec![1.0; 2],
@@ -152,6 +152,10 @@ mod tests {
         let rounds: std::collections::BTreeSet<Vec<u32>> = (0..20)
             .map(|round| drawn(round).iter().map(|a| a.to_bits()).collect())
             .collect();
-        assert!(rounds.len() >= 3, "{} distinct prompts in 20 rounds", rounds.len());
+        assert!(
+            rounds.len() >= 3,
+            "{} distinct prompts in 20 rounds",
+            rounds.len()
+        );
     }
 }

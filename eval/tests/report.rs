@@ -172,10 +172,25 @@ fn report_shows_both_tables_with_the_numbers_of_results_json() {
     ] {
         let rows = table_rows(&md, heading);
         assert_eq!(rows[0], header, "{heading}");
+        // each problem's row is followed by the paper's, where the paper has one (it reports
+        // no seen-task numbers for Maze2D)
+        let expected_rows = match split {
+            Split::Test => 6,
+            Split::Train => 5,
+        };
         assert_eq!(
             rows.len(),
-            4,
-            "header, rule, Maze2D, Cheetah-Velocity: {rows:?}"
+            expected_rows,
+            "header, rule, Maze2D (+ paper), Cheetah-Velocity + paper: {rows:?}"
+        );
+        assert_eq!(
+            *rows.last().unwrap(),
+            match split {
+                Split::Test =>
+                    "| Cheetah-Velocity (paper) | 88.43 ± 3.15 | **92.29 ± 3.81** | 91.64 ± 1.83 | 53.42 ± 2.17 | 48.72 ± 1.02 |",
+                Split::Train =>
+                    "| Cheetah-Velocity (paper) | 96.88 ± 0.60 | **97.53 ± 0.53** | 96.41 ± 1.21 | 48.70 ± 1.10 | 47.19 ± 3.68 |",
+            }
         );
         let maze = &loaded.problems[0];
         let cells = match split {

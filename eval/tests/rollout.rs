@@ -5,7 +5,7 @@
 use physics_envs::seeding::derive_seed;
 use physics_envs::time_limit::TimeLimit;
 use physics_envs::{
-    EpisodeEnd, Env, EnvError, EnvOptions, Fault, Privileged, Problem, ProblemError, ProblemSpec,
+    Env, EnvError, EnvOptions, EpisodeEnd, Fault, Privileged, Problem, ProblemError, ProblemSpec,
     RewardVariant, Split, Step, Task,
 };
 

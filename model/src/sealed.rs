@@ -44,7 +44,10 @@ fn digest<'a>(
     for (name, dtype, shape, data) in sorted {
         field(&mut h, name.as_bytes());
         field(&mut h, format!("{dtype:?}").as_bytes());
-        let dims: Vec<u8> = shape.iter().flat_map(|&d| (d as u64).to_le_bytes()).collect();
+        let dims: Vec<u8> = shape
+            .iter()
+            .flat_map(|&d| (d as u64).to_le_bytes())
+            .collect();
         field(&mut h, &dims);
         field(&mut h, data);
     }
@@ -157,8 +160,14 @@ mod tests {
             .collect();
         let b: Vec<u8> = [4.0f32].iter().flat_map(|x| x.to_le_bytes()).collect();
         let views = vec![
-            ("b".into(), TensorView::new(Dtype::F32, vec![1], &b).unwrap()),
-            ("a".into(), TensorView::new(Dtype::F32, vec![3], &a).unwrap()),
+            (
+                "b".into(),
+                TensorView::new(Dtype::F32, vec![1], &b).unwrap(),
+            ),
+            (
+                "a".into(),
+                TensorView::new(Dtype::F32, vec![3], &a).unwrap(),
+            ),
         ];
         let meta = meta
             .iter()
@@ -169,7 +178,12 @@ mod tests {
 
     #[test]
     fn equal_contents_give_equal_bytes_and_every_data_byte_is_covered() {
-        let meta = [("format", "t"), ("iteration", "3"), ("seed", "1"), ("z", "")];
+        let meta = [
+            ("format", "t"),
+            ("iteration", "3"),
+            ("seed", "1"),
+            ("z", ""),
+        ];
         let bytes = file(&meta);
         for _ in 0..8 {
             assert_eq!(file(&meta), bytes, "the header order must not vary");

@@ -135,12 +135,17 @@ mod tests {
     fn the_first_success_terminates_and_names_round_trip() {
         let mut env = EndAtSuccess::new(Counter(0));
         env.reset(0);
-        let ends: Vec<bool> = (0..3).map(|_| env.step(&[0.0]).unwrap().terminated).collect();
+        let ends: Vec<bool> = (0..3)
+            .map(|_| env.step(&[0.0]).unwrap().terminated)
+            .collect();
         assert_eq!(ends, [false, false, true]);
         for end in EpisodeEnd::ALL {
             assert_eq!(end.id().parse::<EpisodeEnd>().unwrap(), end);
         }
         let err = "never".parse::<EpisodeEnd>().unwrap_err();
-        assert!(err.contains("'never'") && err.contains("time-limit"), "{err}");
+        assert!(
+            err.contains("'never'") && err.contains("time-limit"),
+            "{err}"
+        );
     }
 }

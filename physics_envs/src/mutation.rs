@@ -35,7 +35,8 @@ impl Mutator {
     /// a duplicated or deleted slice, a hostile number spliced in, or eight bytes of
     /// `u64::MAX` (a length field claiming exabytes, at the start or anywhere).
     pub fn case(&self, case: u64) -> Vec<u8> {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ case.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(self.seed ^ case.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut out = self.original.clone();
         for _ in 0..rng.random_range(1..=3) {
             if out.is_empty() {

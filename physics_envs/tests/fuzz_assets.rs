@@ -10,7 +10,12 @@ use physics_envs::robots::articulated::{ArticulatedModel, PhysicsParams};
 use physics_envs::robots::sawyer::{SawyerModel, SceneParams};
 
 /// Runs `load` on `cases` mutations of `original`; returns how many loaded.
-fn survive<T, E>(name: &str, original: &str, cases: u64, load: impl Fn(&str) -> Result<T, E>) -> u64 {
+fn survive<T, E>(
+    name: &str,
+    original: &str,
+    cases: u64,
+    load: impl Fn(&str) -> Result<T, E>,
+) -> u64 {
     let mutator = Mutator::new(original.as_bytes(), 0x5eed);
     let mut loaded = 0;
     for case in 0..cases {
@@ -33,7 +38,7 @@ fn scene_toml_mutations_give_errors_not_panics() {
 #[test]
 fn urdf_mutations_give_errors_not_panics() {
     let params = SceneParams::load().unwrap();
-    survive("sawyer.urdf", SAWYER_URDF.1, 1000, |xml| {
+    survive("sawyer.urdf", SAWYER_URDF.1, 2000, |xml| {
         SawyerModel::from_urdf(xml, params.clone())
     });
 }

@@ -1,7 +1,7 @@
 //! Maze2D-medium against MuJoCo's figures and the layout's invariants.
 
 use physics_envs::tasks::maze_goal::Maze2d;
-use physics_envs::{Env, EnvError, EnvOptions, Problem, RewardVariant, Split, problem};
+use physics_envs::{Env, EnvError, EnvOptions, EpisodeEnd, Problem, RewardVariant, Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -133,9 +133,11 @@ fn ball_never_leaves_the_free_cells() {
 fn same_seed_same_episode_any_history() {
     let p = problem("maze2d").unwrap();
     let run = |warmup: bool| {
-        let mut env = p
-            .make_env(5, EnvOptions::default().reward(RewardVariant::Dense))
-            .unwrap();
+        // episodes run to the time limit, so every trace has the same length
+        let options = EnvOptions::default()
+            .reward(RewardVariant::Dense)
+            .episode_end(EpisodeEnd::TimeLimit);
+        let mut env = p.make_env(5, options).unwrap();
         if warmup {
             env.reset(99);
             for _ in 0..50 {
@@ -198,7 +200,10 @@ fn vec_env_is_thread_count_independent() {
         pool.install(|| {
             let p = problem("maze2d").unwrap();
             let envs = (0..8)
-                .map(|i| p.make_env(i, EnvOptions::default()).unwrap())
+                .map(|i| {
+                    let options = EnvOptions::default().episode_end(EpisodeEnd::TimeLimit);
+                    p.make_env(i, options).unwrap()
+                })
                 .collect();
             let mut venv = VecEnv::new(envs);
             let mut trace: Vec<u32> = venv

@@ -306,8 +306,8 @@ fn ml1_episodes_end_at_the_first_success() {
     let p = problem("ml1-reach").unwrap();
     let run = |options: EnvOptions| {
         let mut env = p.make_env(8, options).unwrap();
-        let goal = env.privileged().goal;
         let mut obs = env.reset(0);
+        let goal = env.privileged().goal;
         let mut steps = Vec::new();
         for _ in 0..p.spec().episode_len {
             let a: Vec<f32> = (0..3)
@@ -325,11 +325,21 @@ fn ml1_episodes_end_at_the_first_success() {
         (env, steps)
     };
     let (mut env, steps) = run(EnvOptions::default());
-    let first = steps.iter().position(|s| s.success).expect("the hand reaches the goal");
-    assert_eq!(steps.len(), first + 1, "the episode ends at the first success");
+    let first = steps
+        .iter()
+        .position(|s| s.success)
+        .expect("the hand reaches the goal");
+    assert_eq!(
+        steps.len(),
+        first + 1,
+        "the episode ends at the first success"
+    );
     assert!(steps[first].terminated && !steps[first].truncated);
     assert!(first < 100, "{first} steps");
-    assert!(env.step(&[0.0; 4]).is_err(), "a finished episode refuses steps");
+    assert!(
+        env.step(&[0.0; 4]).is_err(),
+        "a finished episode refuses steps"
+    );
     let (_, long) = run(EnvOptions::default().episode_end(EpisodeEnd::TimeLimit));
     assert_eq!(long.len(), 501);
     assert!(long.iter().all(|s| !s.terminated));

@@ -208,17 +208,11 @@ fn run_one(
     finished(&spec.dir)?.context("results of both splits were just written")
 }
 
+/// The versions a report records: the crate and the commit the binary was built from.
 fn versions() -> Vec<(String, String)> {
-    let git = std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into());
     vec![
         ("mpdt".into(), env!("CARGO_PKG_VERSION").into()),
-        ("git commit".into(), git),
+        ("git commit (build)".into(), env!("MPDT_GIT_COMMIT").into()),
     ]
 }
 

@@ -228,7 +228,9 @@ impl ArticulatedModel {
             physics,
             inv_weight: Vec::new(),
         };
-        let mut nominal = this.build(&this.qpos0(), &vec![0.0; this.nv()]);
+        let mut nominal = this
+            .try_build(&this.qpos0(), &vec![0.0; this.nv()])
+            .map_err(|e| asset_error(file, e))?;
         this.inv_weight = nominal.inverse_inertia();
         Ok(this)
     }
@@ -279,6 +281,13 @@ impl ArticulatedModel {
     /// Builds a world holding the robot in state (`qpos`, `qvel`), MuJoCo layouts. A free
     /// root's quaternion is normalised, as MuJoCo does.
     pub fn build(&self, qpos: &[f32], qvel: &[f32]) -> Articulation {
+        self.try_build(qpos, qvel)
+            .expect("from_mjcf built this model once, so it builds")
+    }
+
+    /// [`Self::build`], or what in the model prevents building it (a joint between bodies the
+    /// loader did not create, bodies that do not form a tree).
+    fn try_build(&self, qpos: &[f32], qvel: &[f32]) -> Result<Articulation, String> {
         assert_eq!(qpos.len(), self.nq(), "qpos length");
         assert_eq!(qvel.len(), self.nv(), "qvel length");
         let mut world = PhysicsWorld::new();
@@ -306,8 +315,8 @@ impl ArticulatedModel {
             world.bodies[h].recompute_mass_properties_from_colliders(&world.colliders);
             handles[i] = Some(h);
         }
-        let body = |i: usize| handles[i].expect("joint between two built bodies");
-        let root_handle = body(self.root_body);
+        let body = |i: usize| need(handles[i], "a joint between two built bodies");
+        let root_handle = body(self.root_body)?;
         let mb = &mut world.multibody_joints;
         if self.root == RootKind::Planar {
             let anchor = world.bodies.insert(RigidBodyBuilder::fixed());
@@ -318,7 +327,7 @@ impl ArticulatedModel {
             .local_frame1(Pose::from_translation(origin.translation))
             .build();
             mb.insert(anchor, root_handle, planar, true)
-                .expect("the planar root joint opens the multibody");
+                .ok_or_else(|| "the planar root joint cannot be inserted".to_string())?;
         }
         for h in &self.hinges {
             let mut joint = self.robot.joints[h.joint].joint;
@@ -326,15 +335,15 @@ impl ArticulatedModel {
             // the loader's motors and rapier's hard limits are off.
             joint.motor_axes = JointAxesMask::empty();
             joint.limit_axes = JointAxesMask::empty();
-            mb.insert(body(h.parent), body(h.child), joint, true)
-                .expect("MJCF bodies form a tree");
+            mb.insert(body(h.parent)?, body(h.child)?, joint, true)
+                .ok_or_else(|| "the bodies do not form a tree".to_string())?;
         }
         let link = *mb
             .rigid_body_link(root_handle)
-            .expect("the root belongs to the multibody");
+            .ok_or_else(|| "the root is not in the multibody".to_string())?;
         let multibody = mb
             .get_multibody_mut(link.multibody)
-            .expect("multibody exists");
+            .ok_or_else(|| "the multibody is missing".to_string())?;
         // Settles the root's kind (a fixed anchor has no DoFs), which re-lays out the DoFs:
         // per-DoF parameters and assembly ids are only valid after this.
         multibody.forward_kinematics(&world.bodies, true);
@@ -342,18 +351,20 @@ impl ArticulatedModel {
         multibody.damping_mut().fill(0.0);
         let mut dofs = Vec::with_capacity(self.hinges.len());
         for h in &self.hinges {
-            let child = body(h.child);
+            let child = body(h.child)?;
             let id = world
                 .multibody_joints
                 .rigid_body_link(child)
-                .expect("hinge link")
+                .ok_or_else(|| "a hinge's link is missing".to_string())?
                 .id;
             let joint = &self.robot.joints[h.joint];
             let multibody = world
                 .multibody_joints
                 .get_multibody_mut(link.multibody)
-                .expect("multibody exists");
-            let l = multibody.link_mut(id).expect("hinge link");
+                .ok_or_else(|| "the multibody is missing".to_string())?;
+            let l = multibody
+                .link_mut(id)
+                .ok_or_else(|| "a hinge's link is missing".to_string())?;
             let dof = l.assembly_id();
             l.joint
                 .set_spring(3, joint.spring_stiffness_per_dof, joint.spring_ref);
@@ -362,7 +373,7 @@ impl ArticulatedModel {
             dofs.push(HingeLink {
                 link: id,
                 dof,
-                parent: body(h.parent),
+                parent: body(h.parent)?,
                 child,
                 axis: joint.joint.local_frame2.rotation * Vector::X,
                 range: h.range,
@@ -374,9 +385,9 @@ impl ArticulatedModel {
         let root_dof = world
             .multibody_joints
             .get_multibody(link.multibody)
-            .expect("multibody")
+            .ok_or_else(|| "the multibody is missing".to_string())?
             .link(link.id)
-            .expect("root link")
+            .ok_or_else(|| "the root link is missing".to_string())?
             .assembly_id();
         let mut art = Articulation {
             world,
@@ -393,8 +404,13 @@ impl ArticulatedModel {
             torques: vec![0.0; self.hinges.len()],
         };
         art.set_state(qpos, qvel);
-        art
+        Ok(art)
     }
+}
+
+/// `value`, or an error saying that `what` is missing.
+fn need<T>(value: Option<T>, what: &str) -> Result<T, String> {
+    value.ok_or_else(|| format!("{what} is missing"))
 }
 
 /// A hinge's place in the built multibody.

@@ -33,7 +33,7 @@ use serde::Deserialize;
 
 use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::robots::robot_world::{RobotWorld, is_finite};
-use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, fold_fixed_links};
+use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, check_joint_links, fold_fixed_links};
 use crate::{Fault, ProblemError};
 
 /// `[physics]` of the scene file.
@@ -278,11 +278,10 @@ impl SawyerModel {
     /// The arm of URDF text `xml` (errors name `assets/sawyer/sawyer.urdf`) in the scene of
     /// `params`.
     pub fn from_urdf(xml: &str, params: SceneParams) -> Result<Self, ProblemError> {
-        let (mut robot, urdf) =
-            load_urdf(xml, &params).map_err(|message| ProblemError::Asset {
-                file: SAWYER_URDF.0.to_string(),
-                message,
-            })?;
+        let (mut robot, urdf) = load_urdf(xml, &params).map_err(|message| ProblemError::Asset {
+            file: SAWYER_URDF.0.to_string(),
+            message,
+        })?;
         let link_names = robot
             .links
             .iter()
@@ -615,6 +614,7 @@ fn coords_of(mb: &Multibody) -> Vec<f32> {
 /// rapier bodies, colliders and joints.
 fn load_urdf(xml: &str, params: &SceneParams) -> Result<(UrdfRobot, FoldedRobot), String> {
     let robot = urdf_rs::read_from_string(xml).map_err(|e| e.to_string())?;
+    check_joint_links(&robot)?;
     let folded = if params.physics.fold_fixed_links {
         fold_fixed_links(&robot)
     } else {

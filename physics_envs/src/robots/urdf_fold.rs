@@ -62,7 +62,37 @@ impl FoldedRobot {
     }
 }
 
-/// Folds every fixed joint of `robot`: the child link's collision shapes and visuals move into
+/// Checks what [`fold_fixed_links`] and the URDF loader rely on and `urdf_rs` does not check:
+/// every joint names links that exist, and no link is the child of two joints.
+pub fn check_joint_links(robot: &Robot) -> Result<(), String> {
+    let exists = |name: &str| robot.links.iter().any(|l| l.name == name);
+    for j in &robot.joints {
+        for link in [&j.parent.link, &j.child.link] {
+            if !exists(link) {
+                return Err(format!(
+                    "joint '{}' names link '{link}', which does not exist",
+                    j.name
+                ));
+            }
+        }
+        if robot
+            .joints
+            .iter()
+            .filter(|o| o.child.link == j.child.link)
+            .count()
+            > 1
+        {
+            return Err(format!(
+                "link '{}' is the child of more than one joint",
+                j.child.link
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Folds every fixed joint of `robot` (checked by [`check_joint_links`]): the child link's
+/// collision shapes and visuals move into
 /// the parent at the joint's pose, its inertia is added to the parent's, and its child joints
 /// re-attach to the parent. Parents fold before children, so a chain of fixed links ends in the
 /// first moving (or root) link above it.
@@ -87,13 +117,13 @@ pub fn fold_fixed_links(robot: &Robot) -> FoldedRobot {
             out.links
                 .iter()
                 .position(|l| l.name == child)
-                .expect("urdf_rs checks that joints name existing links"),
+                .expect("check_joint_links: joints name existing links"),
         );
         let host = out
             .links
             .iter_mut()
             .find(|l| l.name == parent)
-            .expect("urdf_rs checks that joints name existing links");
+            .expect("check_joint_links: joints name existing links");
         let start = host.collision.len();
         host.collision.extend(c.collision.into_iter().map(|mut s| {
             s.origin = into_parent(&s.origin);

@@ -145,8 +145,8 @@ pub struct GenReport {
     pub dir: PathBuf,
     /// Environment steps simulated, all kinds of episodes included.
     pub env_steps: usize,
-    /// Fraction of main episodes in which the expert reported the task solved (experts that
-    /// report it only).
+    /// Fraction of main episodes that the expert solved, by its own report or by the task's
+    /// success test (given for experts that report it only: maze2d).
     pub solved_rate: Option<f32>,
     /// Wall time, seconds.
     pub seconds: f64,

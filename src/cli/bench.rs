@@ -19,7 +19,7 @@ pub enum BenchCommand {
     /// Environment steps per second under uniform random actions.
     Env(BenchEnvArgs),
     /// One DT training step (forward + backward + clip + AdamW) and batched inference, at the
-    /// configurations of `../shared/tools/torch_dt_bench.py`.
+    /// configurations of the PyTorch DT-step benchmark it is compared with.
     Train(BenchTrainArgs),
     /// A full batched zero-shot evaluation (every test task × episodes, model inference
     /// included), in environment steps per second.

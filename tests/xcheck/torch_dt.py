@@ -11,7 +11,7 @@ The job names three kinds of file written by the Rust test (tests/xcheck/main.rs
                   batch, under the same names as the weights
 
 The model below is a PyTorch Decision Transformer with the architecture of the kzl DT as the
-minimalist-prompt paper's code uses it (see ../shared/tools/torch_dt_bench.py): embeddings
+minimalist-prompt paper's code uses it: embeddings
 R/s/a + timestep table, interleave, embed_ln, a prompt in front (not LayerNormed), GPT-2 pre-LN
 blocks with causal and padding masks as HF GPT-2 applies them (`where(causal, w, -1e4)`, then
 `(1 - mask) * -1e4` added), ln_f, tanh action head read at the state tokens, and the masked MSE

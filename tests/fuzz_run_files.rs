@@ -3,8 +3,6 @@
 //! a panic; a correct load of a changed file is impossible, as the sha256 covers every byte
 //! that carries meaning.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-
 use model::{
     AdamW, Checkpoint, DecisionTransformer, ModelConfig, PromptKind, StateStats, TrainConfig,
 };
@@ -38,25 +36,22 @@ fn checkpoint_mutations_are_refused_by_name_never_a_panic() {
     checkpoint.save(&good).unwrap();
     let bytes = std::fs::read(&good).unwrap();
     let path = root.path().join("checkpoint.safetensors");
-    let mutator = Mutator::new(bytes.clone(), 0xc4ec);
     let mut refused = 0;
-    for case in 0..3000 {
-        let mutated = mutator.case(case);
-        std::fs::write(&path, &mutated).unwrap();
-        match catch_unwind(AssertUnwindSafe(|| Checkpoint::load(&path))) {
-            Err(_) => panic!("checkpoint mutation case {case} panicked"),
-            Ok(Err(e)) => {
+    Mutator::new(bytes.clone(), 0xc4ec).each_case("checkpoint", 3000, |case, mutated| {
+        std::fs::write(&path, mutated).unwrap();
+        match Checkpoint::load(&path) {
+            Err(e) => {
                 assert!(
                     e.to_string().contains("checkpoint.safetensors"),
                     "case {case}: {e}"
                 );
                 refused += 1;
             }
-            Ok(Ok(loaded)) => {
+            Ok(loaded) => {
                 assert_eq!(loaded.model.params, checkpoint.model.params, "case {case}");
                 assert_eq!((loaded.iteration, loaded.step), (7, 70), "case {case}");
             }
         }
-    }
+    });
     assert!(refused > 2500, "{refused} of 3000 refused");
 }

@@ -6,7 +6,6 @@
 mod common;
 
 use std::fs;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 use common::tiny;
@@ -17,15 +16,11 @@ use data_gen::{
 use indicatif::ProgressBar;
 use physics_envs::mutation::Mutator;
 
-/// Runs `load` on `cases` mutations of `original`, panicking with the case number if it does.
+/// Runs `load` on `cases` mutations of `original`: errors are expected, panics are not.
 fn survive<T, E>(name: &str, original: &[u8], cases: u64, load: impl Fn(&[u8]) -> Result<T, E>) {
-    let mutator = Mutator::new(original, 0x10ad);
-    for case in 0..cases {
-        let bytes = mutator.case(case);
-        if catch_unwind(AssertUnwindSafe(|| load(&bytes).is_ok())).is_err() {
-            panic!("{name}: mutation case {case} panicked");
-        }
-    }
+    Mutator::new(original, 0x10ad).each_case(name, cases, |_, bytes| {
+        let _ = load(bytes);
+    });
 }
 
 fn small_dataset(dir: &Path) {

@@ -3,6 +3,8 @@
 //! a hang or an allocation sized by a corrupted length field. Deterministic per seed, so a
 //! failing case is reproduced by its number.
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -69,6 +71,17 @@ impl Mutator {
             }
         }
         out
+    }
+
+    /// Runs `check` on cases `0..cases` (the case number and its bytes); a panic inside it is
+    /// reported as a panic naming `name` and the case, so the failing input is reproducible.
+    pub fn each_case(&self, name: &str, cases: u64, mut check: impl FnMut(u64, &[u8])) {
+        for case in 0..cases {
+            let bytes = self.case(case);
+            if catch_unwind(AssertUnwindSafe(|| check(case, &bytes))).is_err() {
+                panic!("{name}: mutation case {case} panicked");
+            }
+        }
     }
 }
 

@@ -2,8 +2,6 @@
 //! and scene TOML and the half-cheetah's MJCF each answer every mutated file with an error or
 //! a model, never a panic.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-
 use physics_envs::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, SAWYER_SCENE, SAWYER_URDF};
 use physics_envs::mutation::Mutator;
 use physics_envs::robots::articulated::{ArticulatedModel, PhysicsParams};
@@ -16,16 +14,10 @@ fn survive<T, E>(
     cases: u64,
     load: impl Fn(&str) -> Result<T, E>,
 ) -> u64 {
-    let mutator = Mutator::new(original.as_bytes(), 0x5eed);
     let mut loaded = 0;
-    for case in 0..cases {
-        let bytes = mutator.case(case);
-        let text = String::from_utf8_lossy(&bytes);
-        match catch_unwind(AssertUnwindSafe(|| load(&text).is_ok())) {
-            Ok(ok) => loaded += u64::from(ok),
-            Err(_) => panic!("{name}: mutation case {case} panicked"),
-        }
-    }
+    Mutator::new(original.as_bytes(), 0x5eed).each_case(name, cases, |_, bytes| {
+        loaded += u64::from(load(&String::from_utf8_lossy(bytes)).is_ok());
+    });
     loaded
 }
 

@@ -307,8 +307,6 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use std::panic::{AssertUnwindSafe, catch_unwind};
-
     use data_gen::{GenConfig, Quality, generate};
     use indicatif::ProgressBar;
     use physics_envs::mutation::Mutator;
@@ -336,14 +334,11 @@ mod tests {
         prepare_run_dir(&run, &config).unwrap();
         assert_eq!(load_run_config(&run).unwrap(), config);
         let text = std::fs::read(config_path(&run)).unwrap();
-        let mutator = Mutator::new(text, 0x70e1);
-        for case in 0..3000 {
-            std::fs::write(config_path(&run), mutator.case(case)).unwrap();
-            match catch_unwind(AssertUnwindSafe(|| load_run_config(&run))) {
-                Err(_) => panic!("config.toml mutation case {case} panicked"),
-                Ok(Err(e)) => assert!(format!("{e:#}").contains("config.toml"), "{e:#}"),
-                Ok(Ok(_)) => {}
+        Mutator::new(text, 0x70e1).each_case("config.toml", 3000, |_, mutated| {
+            std::fs::write(config_path(&run), mutated).unwrap();
+            if let Err(e) = load_run_config(&run) {
+                assert!(format!("{e:#}").contains("config.toml"), "{e:#}");
             }
-        }
+        });
     }
 }

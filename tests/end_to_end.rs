@@ -92,6 +92,72 @@ fn maze2d_study_end_to_end() {
     let before = std::fs::read(out.join("results.json")).unwrap();
     reproduce(&out);
     assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
+
+    // Split into jobs as a cluster runs it — data, two shards at once, report — the study's
+    // scores and every checkpoint equal the single process's byte for byte.
+    let sharded = root.path().join("sharded");
+    let plan = mpdt_in(&sharded, &["--plan"]);
+    let jobs: Vec<serde_json::Value> = plan
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let kinds: Vec<&str> = jobs.iter().map(|j| j["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds.len(), 12, "{plan}");
+    assert_eq!((kinds[0], kinds[11]), ("data", "report"), "{plan}");
+    assert!(kinds[1..11].iter().all(|k| *k == "run"), "{plan}");
+    assert!(!sharded.exists(), "--plan only prints");
+    let early = mpdt_fails(&sharded, &["--shard", "1/2"]);
+    assert!(early.contains("--only maze2d__data"), "{early}");
+    mpdt_in(&sharded, &["--only", "maze2d__data"]);
+    let missing = mpdt_fails(&sharded, &["--only", "maze2d__report"]);
+    assert!(
+        missing.contains("not finished: maze2d__task-learned-dt__s1"),
+        "{missing}"
+    );
+    let shards: Vec<_> = ["1/2", "2/2"]
+        .iter()
+        .map(|k| reproduce_cmd(&sharded, &["--shard", k]).spawn().unwrap())
+        .collect();
+    for mut child in shards {
+        assert!(child.wait().unwrap().success());
+    }
+    mpdt_in(&sharded, &["--only", "maze2d__report"]);
+    assert_eq!(std::fs::read(sharded.join("results.json")).unwrap(), before);
+    for job in &jobs[1..11] {
+        let id = job["id"].as_str().unwrap();
+        let ck =
+            |dir: &Path| std::fs::read(dir.join("runs").join(id).join("checkpoint.safetensors"));
+        assert_eq!(ck(&sharded).unwrap(), ck(&out).unwrap(), "{id}");
+    }
+}
+
+/// `mpdt reproduce --preset smoke --env maze2d --out OUT ARGS` as a command.
+fn reproduce_cmd(out: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mpdt"));
+    cmd.args(["reproduce", "--preset", "smoke", "--env", "maze2d", "--out"])
+        .arg(out)
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    cmd
+}
+
+/// Runs it, asserts success and returns its stdout.
+fn mpdt_in(out: &Path, args: &[&str]) -> String {
+    let o = reproduce_cmd(out, args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Runs it, asserts failure and returns its stderr.
+fn mpdt_fails(out: &Path, args: &[&str]) -> String {
+    let o = reproduce_cmd(out, args).output().unwrap();
+    assert!(!o.status.success(), "{args:?} should fail");
+    String::from_utf8(o.stderr).unwrap()
 }
 
 #[test]
@@ -152,6 +218,71 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
     let err = String::from_utf8_lossy(&status.stderr);
     assert!(
         !status.status.success() && err.contains("not ant-dir expert data"),
+        "{err}"
+    );
+
+    // `mpdt report` merges this study and a small maze2d one into the paper's tables.
+    let maze = root.path().join("maze");
+    let three = "task-learned-dt,task-dt,trajectory-dt";
+    reproduce_with(
+        &maze,
+        &["--env", "maze2d", "--seeds", "1", "--methods", three],
+    );
+    let merged = root.path().join("docs/standard.md");
+    let report = |studies: &[&Path]| {
+        Command::new(env!("CARGO_BIN_EXE_mpdt"))
+            .arg("report")
+            .arg("--out")
+            .arg(&merged)
+            .args(studies)
+            .output()
+            .expect("mpdt runs")
+    };
+    let ok = report(&[&out, &maze]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let text = std::fs::read_to_string(&merged).unwrap();
+    for heading in [
+        "### Comparison on five benchmark problems",
+        "### Comparison on Maze2D",
+        "## Performance improvement on unseen tasks",
+        "## Performance on seen (training) tasks",
+    ] {
+        assert!(text.contains(heading), "{heading}:\n{text}");
+    }
+    assert!(
+        text.contains("| Cheetah-Velocity (paper) | 88.43 ± 3.15 |"),
+        "{text}"
+    );
+    assert!(
+        text.contains("| Maze2D (paper) | **23.00 ± 2.56** |"),
+        "{text}"
+    );
+    // the paper's improvements: cheetah 92.29 − 91.64, 88.43 − 92.29; maze2d 23.00 − 18.34
+    assert!(
+        text.contains("| +0.65 |") && text.contains("| -3.86 |"),
+        "{text}"
+    );
+    assert!(text.contains("| +4.66 |"), "{text}");
+    let scores = StudyResults::load(&merged.with_extension("json")).unwrap();
+    let ids: Vec<&str> = scores.problems.iter().map(|p| p.id.as_str()).collect();
+    assert_eq!(ids, ["cheetah-vel", "maze2d"]);
+    let alone = StudyResults::load(&maze.join("results.json")).unwrap();
+    assert_eq!(scores.problems[1], alone.problems[0], "merged as stored");
+    for problem in ids {
+        let png = root
+            .path()
+            .join(format!("docs/standard-{problem}-curves.png"));
+        assert!(png.exists() && text.contains(&format!("standard-{problem}-curves.png")));
+    }
+    // a problem twice is refused, naming the directory
+    let twice = report(&[&maze, &maze]);
+    let err = String::from_utf8_lossy(&twice.stderr);
+    assert!(
+        !twice.status.success() && err.contains("a second study of maze2d"),
         "{err}"
     );
 }

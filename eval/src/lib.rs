@@ -9,6 +9,7 @@
 pub mod curves;
 pub mod dt_policy;
 pub mod error;
+pub mod improvement;
 pub mod io;
 pub mod method;
 pub mod paper;
@@ -25,8 +26,9 @@ pub mod task;
 
 pub use curves::{Curve, EvalLine, MeanCurve};
 pub use error::EvalError;
+pub use improvement::{Difference, improvement_table, improvements};
 pub use method::Method;
-pub use paper::paper_score;
+pub use paper::{PaperTable, paper_score};
 pub use plot::{LabelledCurve, LearningCurvePlot, PlotFiles};
 pub use policy::{BatchPolicy, EpisodeContext};
 pub use report::{PlotLink, Report, ReportFiles, StageTime};

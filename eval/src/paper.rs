@@ -44,6 +44,38 @@ pub fn paper_score(problem: &str, split: Split, method: Method) -> Option<MeanSt
     Some(MeanStd { mean, std, n: 3 })
 }
 
+/// The paper's table a problem's unseen-task scores appear in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum PaperTable {
+    /// "Comparison on five benchmark problems": the three ML1 problems, Ant-Direction and
+    /// Cheetah-Velocity (and any problem the paper does not have).
+    Main,
+    /// "Comparison on ML10 tasks".
+    Ml10,
+    /// The appendix's "Comparison on Maze2D".
+    Maze2d,
+}
+
+impl PaperTable {
+    /// The table of `problem`.
+    pub fn of(problem: &str) -> Self {
+        match problem {
+            "ml10" => Self::Ml10,
+            "maze2d" => Self::Maze2d,
+            _ => Self::Main,
+        }
+    }
+
+    /// The paper's caption.
+    pub fn caption(self) -> &'static str {
+        match self {
+            Self::Main => "Comparison on five benchmark problems",
+            Self::Ml10 => "Comparison on ML10 tasks",
+            Self::Maze2d => "Comparison on Maze2D",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,6 +11,8 @@ use serde::{Deserialize, Serialize};
 use crate::io::write_atomic;
 use physics_envs::Split;
 
+use crate::improvement::improvement_table;
+use crate::paper::PaperTable;
 use crate::{
     EvalError, LAST_EVALS, MeanStd, Method, PlotFiles, ProblemScores, ScoreTable, StudyResults,
     paper_score,
@@ -202,9 +204,27 @@ impl Report {
         let problems = &self.study.problems;
         out.push_str(
             "## Zero-shot performance on unseen tasks\n\nEach problem's row is followed by the \
-             paper's (mean ± std over its seeds 1, 6, 8).\n\n",
+             paper's (mean ± std over its seeds 1, 6, 8), grouped as the paper's tables.\n",
         );
-        out.push_str(&with_paper(problems, Split::Test).to_markdown());
+        for table in [PaperTable::Main, PaperTable::Ml10, PaperTable::Maze2d] {
+            let rows: Vec<ProblemScores> = problems
+                .iter()
+                .filter(|p| PaperTable::of(&p.id) == table)
+                .cloned()
+                .collect();
+            if !rows.is_empty() {
+                writeln!(out, "\n### {}\n", table.caption()).expect("writing to a String");
+                out.push_str(&with_paper(&rows, Split::Test).to_markdown());
+            }
+        }
+        if let Some(table) = improvement_table(problems) {
+            out.push_str(
+                "\n## Performance improvement on unseen tasks\n\nDifferences of mean scores, \
+                 the paper's beside; *inside spread* when |Δ| is at most the sum of the two \
+                 methods' stds over seeds (their one-std bands overlap).\n\n",
+            );
+            out.push_str(&table);
+        }
         out.push_str("\n## Performance on seen (training) tasks\n\n");
         out.push_str(&with_paper(problems, Split::Train).to_markdown());
         for p in problems.iter().filter(|p| !p.unseen.is_empty()) {
@@ -255,10 +275,23 @@ impl Report {
 
     /// Writes `dir/report.md` and `dir/results.json` (the study scores), both atomically.
     pub fn write(&self, dir: &Path) -> Result<ReportFiles, EvalError> {
-        let files = ReportFiles {
+        self.write_files(ReportFiles {
             markdown: dir.join("report.md"),
             results: dir.join("results.json"),
-        };
+        })
+    }
+
+    /// Writes the Markdown to `markdown` (e.g. `docs/results/standard.md`) and the scores
+    /// beside it with the extension `.json`, both atomically.
+    pub fn write_as(&self, markdown: &Path) -> Result<ReportFiles, EvalError> {
+        self.write_files(ReportFiles {
+            markdown: markdown.to_path_buf(),
+            results: markdown.with_extension("json"),
+        })
+    }
+
+    fn write_files(&self, files: ReportFiles) -> Result<ReportFiles, EvalError> {
+        let dir = files.markdown.parent().unwrap_or(Path::new(""));
         self.study.save(&files.results)?;
         write_atomic(&files.markdown, self.to_markdown(dir).as_bytes())?;
         Ok(files)

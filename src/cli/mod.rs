@@ -5,10 +5,14 @@ mod data;
 mod eval_cmd;
 mod gen_cmd;
 mod info;
+mod lock;
 mod paper;
+mod plan;
 mod preset;
 mod progress;
+mod report_cmd;
 mod reproduce;
+mod study_report;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +40,8 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
     /// Run the whole study for a problem: data, all methods and seeds, tables and plots.
     Reproduce(reproduce::ReproduceArgs),
+    /// Merge finished studies (one problem each) into one report of the paper's tables.
+    Report(report_cmd::ReportArgs),
     /// Measure throughput; prints JSON with --json.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -49,7 +55,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Data(cmd) => data::run(&cmd),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
-        Command::Reproduce(args) => reproduce::run(&args),
+        Command::Reproduce(args) => reproduce::run(args),
+        Command::Report(args) => report_cmd::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     }
 }

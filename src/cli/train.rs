@@ -292,6 +292,7 @@ pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
 
 /// `mpdt train`.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let _lock = super::lock::DirLock::try_acquire(&args.out)?;
     let dataset = Dataset::open(&args.data)?;
     let config = run_config(args, &dataset)?;
     let checkpoint = train_run(&config, &args.out)?;

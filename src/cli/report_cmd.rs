@@ -1,0 +1,140 @@
+//! `mpdt report`: several finished studies (one problem each) merged into one report — the
+//! paper's tables with its rows beside mpdt's, the improvement table, every study's learning
+//! curves — read from the studies' stored files only.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use eval::{PlotFiles, Report, StudyResults};
+
+use super::study_report::{StudyInfo, versions};
+
+/// Options of `mpdt report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The Markdown report to write; its scores go beside it with the extension `.json`, each
+    /// study's figures as `NAME-PROBLEM-curves.{png,svg}`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Heading of the report.
+    #[arg(
+        long,
+        default_value = "Zero-shot policy learning with minimalist prompts"
+    )]
+    title: String,
+    /// Finished study directories of `mpdt reproduce` (one problem each), in table order.
+    #[arg(required = true)]
+    studies: Vec<PathBuf>,
+}
+
+/// A study directory's info and scores, checked to be one problem's.
+fn load_study(dir: &Path) -> anyhow::Result<(StudyInfo, StudyResults)> {
+    let info_path = StudyInfo::path(dir);
+    let info: StudyInfo = eval::io::load_json(&info_path).with_context(|| {
+        format!(
+            "{} is not a finished study of this version (write its report again with `mpdt \
+             reproduce ... --out {} --only PROBLEM__report`)",
+            dir.display(),
+            dir.display()
+        )
+    })?;
+    let results = StudyResults::load(&dir.join("results.json"))?;
+    let ids: Vec<&str> = results.problems.iter().map(|p| p.id.as_str()).collect();
+    anyhow::ensure!(
+        ids == [info.problem.as_str()],
+        "{}: results.json holds {ids:?}, study.json says '{}'",
+        dir.display(),
+        info.problem
+    );
+    Ok((info, results))
+}
+
+/// Copies `src` to `dst` atomically.
+fn copy(src: &Path, dst: &Path) -> anyhow::Result<()> {
+    let bytes = std::fs::read(src).with_context(|| format!("reading {}", src.display()))?;
+    eval::io::write_atomic(dst, &bytes)?;
+    Ok(())
+}
+
+/// `mpdt report`.
+pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
+    let out_dir = args
+        .out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let stem = args
+        .out
+        .file_stem()
+        .with_context(|| format!("--out {}: not a file name", args.out.display()))?
+        .to_string_lossy()
+        .into_owned();
+    let mut merged = StudyResults::default();
+    let mut report_parts = Vec::new();
+    for dir in &args.studies {
+        let (info, results) = load_study(dir)?;
+        let problem = results
+            .problems
+            .into_iter()
+            .next()
+            .expect("checked: one problem");
+        if let Some(p) = merged.problems.iter().find(|p| p.id == problem.id) {
+            anyhow::bail!(
+                "{}: a second study of {} ({}); merge its seeds into one study directory",
+                dir.display(),
+                p.id,
+                p.name
+            );
+        }
+        let files = PlotFiles {
+            png: out_dir.join(format!("{stem}-{}-curves.png", info.problem)),
+            svg: out_dir.join(format!("{stem}-{}-curves.svg", info.problem)),
+        };
+        for (ext, dst) in [("png", &files.png), ("svg", &files.svg)] {
+            copy(&dir.join(format!("{}.{ext}", info.curves)), dst)?;
+        }
+        report_parts.push((info, problem.name.clone(), files, dir.clone()));
+        merged.problems.push(problem);
+    }
+    let mut report = Report::new(args.title.clone(), merged);
+    for (info, name, files, _) in &report_parts {
+        let seeds: Vec<String> = info.seeds.iter().map(u64::to_string).collect();
+        report = report.plot(
+            format!(
+                "{name}: zero-shot normalised score on the unseen tasks during training (mean ± \
+                 1 std over seeds {})",
+                seeds.join(", ")
+            ),
+            files.clone(),
+        );
+    }
+    for (info, name, _, dir) in &report_parts {
+        let seeds: Vec<String> = info.seeds.iter().map(u64::to_string).collect();
+        report = report.hyperparameter(
+            format!("{name}: study, preset, seeds"),
+            format!("`{}`, {}, {}", dir.display(), info.preset, seeds.join(", ")),
+        );
+    }
+    for (info, name, _, _) in &report_parts {
+        report = report.stage_time(
+            format!("{name} ({}, {} seeds)", info.preset, info.seeds.len()),
+            info.wall_seconds,
+        );
+    }
+    for (k, v) in versions() {
+        report = report.version(k, v);
+    }
+    for (info, name, _, _) in &report_parts {
+        report = report.version(format!("{name} study (build commit)"), info.commit.clone());
+    }
+    let files = report.write_as(&args.out)?;
+    println!(
+        "wrote {} and {} from {} studies",
+        files.markdown.display(),
+        files.results.display(),
+        report_parts.len()
+    );
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! A study's `report.md`, `results.json` and learning-curve plots, assembled from the finished
+//! runs' stored files only, so a report written after a sharded study equals one written by a
+//! single process.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use data_gen::Dataset;
+use eval::{Curve, EvalResults, LearningCurvePlot, MeanCurve, Report, StudyResults};
+use physics_envs::Split;
+use serde::{Deserialize, Serialize};
+
+use super::plan::RunSpec;
+use super::reproduce::Study;
+use super::train::run_config;
+
+/// Stage wall times: the study's (data generation) in `OUT/stages.json`, each run's (train,
+/// eval) in the run's own `stages.json`.
+pub type StageTimes = BTreeMap<String, f64>;
+
+/// `DIR/stages.json`.
+pub fn stages_path(dir: &Path) -> PathBuf {
+    dir.join("stages.json")
+}
+
+/// The stage times stored at `path`, or none yet.
+pub fn load_stages(path: &Path) -> anyhow::Result<StageTimes> {
+    if path.exists() {
+        Ok(eval::io::load_json(path)?)
+    } else {
+        Ok(StageTimes::new())
+    }
+}
+
+/// What `mpdt report` needs to know of a study beyond its scores: `OUT/study.json`, written
+/// with the report (kept out of `results.json`, which holds scores only and so is the same
+/// however the study was split).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyInfo {
+    /// Problem id.
+    pub problem: String,
+    /// Preset name.
+    pub preset: String,
+    /// Training seeds.
+    pub seeds: Vec<u64>,
+    /// Method ids in table order.
+    pub methods: Vec<String>,
+    /// Whether it is the prompt-length ablation.
+    pub ablation: bool,
+    /// The stem of its learning-curve figure (`STEM.png`, `STEM.svg` in the study directory).
+    pub curves: String,
+    /// Wall seconds of all stages (data, every run's training and evaluation).
+    pub wall_seconds: f64,
+    /// The commit the binary that wrote the report was built from.
+    pub commit: String,
+}
+
+impl StudyInfo {
+    /// `DIR/study.json`.
+    pub fn path(dir: &Path) -> PathBuf {
+        dir.join("study.json")
+    }
+}
+
+/// The report of a study whose runs have all finished.
+pub struct StudyReport<'a> {
+    study: &'a Study,
+    dataset: &'a Dataset,
+    results: &'a [BTreeMap<String, EvalResults>],
+}
+
+/// The versions a report records: the crate and the commit the binary was built from.
+pub fn versions() -> Vec<(String, String)> {
+    vec![
+        ("mpdt".into(), env!("CARGO_PKG_VERSION").into()),
+        ("git commit (build)".into(), env!("MPDT_GIT_COMMIT").into()),
+    ]
+}
+
+impl<'a> StudyReport<'a> {
+    /// `results[i]` are the stored results (by split) of `study.specs[i]`.
+    pub fn new(
+        study: &'a Study,
+        dataset: &'a Dataset,
+        results: &'a [BTreeMap<String, EvalResults>],
+    ) -> Self {
+        Self {
+            study,
+            dataset,
+            results,
+        }
+    }
+
+    /// The legend label of a run: the method, or `L = …` in the prompt-length ablation.
+    fn label(&self, spec: &RunSpec) -> String {
+        match (self.study.ablation, spec.prompt_len) {
+            (true, Some(len)) => format!("L = {len}"),
+            _ => spec.method.display_name().to_string(),
+        }
+    }
+
+    /// The scores and the unseen-task learning curves per label.
+    fn scores(&self) -> anyhow::Result<(StudyResults, BTreeMap<String, Vec<Curve>>)> {
+        let study = self.study;
+        let mut scores = StudyResults::default();
+        let mut curves: BTreeMap<String, Vec<Curve>> = BTreeMap::new();
+        for (spec, results) in study.specs.iter().zip(self.results) {
+            let curve = (study.preset.eval_every > 0)
+                .then(|| Curve::load(&spec.dir.join("metrics.jsonl"), Split::Test))
+                .transpose()?;
+            let problem = scores.problem_mut(&study.problem, &study.name);
+            match (study.ablation, spec.prompt_len) {
+                // The ablation table is the paper's: unseen tasks only.
+                (true, Some(len)) => problem.add_prompt_length(len, &results["test"]),
+                _ => {
+                    for r in results.values() {
+                        problem.add(spec.method, r);
+                    }
+                    if let Some(curve) = &curve {
+                        problem.add_curve(spec.method, curve);
+                    }
+                }
+            }
+            if let Some(curve) = curve {
+                curves.entry(self.label(spec)).or_default().push(curve);
+            }
+        }
+        Ok((scores, curves))
+    }
+
+    /// Writes `OUT/report.md`, `OUT/results.json` and the learning-curve plots.
+    pub fn write(&self) -> anyhow::Result<()> {
+        let study = self.study;
+        let (out, name, preset) = (&study.out, &study.name, &study.preset);
+        let (scores, curves) = self.scores()?;
+        let title = format!("{name}: zero-shot study, preset '{}'", preset.name);
+        let mut plot = LearningCurvePlot::new(format!("{name} (unseen tasks)"));
+        let order: Vec<String> = if study.ablation {
+            eval::PROMPT_LENGTHS
+                .iter()
+                .map(|l| format!("L = {l}"))
+                .collect()
+        } else {
+            study
+                .methods
+                .iter()
+                .map(|m| m.display_name().to_string())
+                .collect()
+        };
+        for label in order {
+            if let Some(runs) = curves.get(&label) {
+                plot = plot.curve(label, MeanCurve::over_seeds(runs)?);
+            }
+        }
+        let curves_stem = if study.ablation {
+            "prompt_length_curves"
+        } else {
+            "learning_curves"
+        };
+        let stem = out.join(curves_stem);
+        let mut report = Report::new(title, scores).plot(
+            "Zero-shot normalised score on the unseen tasks during training (mean ± 1 std over \
+             seeds)",
+            plot.write(&stem)?,
+        );
+        let preset_json = serde_json::to_value(preset)?;
+        for (k, v) in preset_json.as_object().expect("a preset is a struct") {
+            report = report.hyperparameter(k.clone(), v.to_string());
+        }
+        for spec in &study.specs {
+            let config = run_config(&study.train_args(spec), self.dataset)?;
+            report = report.hyperparameter(
+                format!(
+                    "{} (seed {}): context K, prompt tokens, lr, warm-up steps",
+                    self.label(spec),
+                    spec.seed
+                ),
+                format!(
+                    "{}, {}, {:e}, {}",
+                    config.train.model.context,
+                    config.train.model.prompt.prompt_len(),
+                    config.train.optim.lr,
+                    config.train.optim.warmup_steps
+                ),
+            );
+        }
+        if let Some(spec) = study.specs.first() {
+            let config = run_config(&study.train_args(spec), self.dataset)?;
+            report = report
+                .hyperparameter("weight decay", config.train.optim.weight_decay)
+                .hyperparameter("grad clip", config.train.optim.grad_clip)
+                .hyperparameter("dropout", config.train.model.dropout)
+                .hyperparameter("rtg scale", config.train.rtg_scale)
+                .hyperparameter("state statistics", "training tasks only");
+        }
+        let m = self.dataset.manifest();
+        report = report
+            .hyperparameter("dataset", study.data.display())
+            .hyperparameter(
+                "dataset source",
+                format!(
+                    "{} ({} episodes per task, {} reward, episodes end at {}, at most {} steps)",
+                    m.generator, m.episodes_per_task, m.reward, m.episode_end, m.episode_len
+                ),
+            );
+        let mut stages = load_stages(&stages_path(out))?;
+        for spec in &study.specs {
+            stages.extend(load_stages(&stages_path(&spec.dir))?);
+        }
+        for (stage, secs) in &stages {
+            report = report.stage_time(stage.clone(), *secs);
+        }
+        let info = StudyInfo {
+            problem: study.problem.clone(),
+            preset: preset.name.to_string(),
+            seeds: preset.seeds.clone(),
+            methods: study.methods.iter().map(|m| m.id().to_string()).collect(),
+            ablation: study.ablation,
+            curves: curves_stem.to_string(),
+            wall_seconds: stages.values().sum(),
+            commit: env!("MPDT_GIT_COMMIT").to_string(),
+        };
+        eval::io::save_json(&StudyInfo::path(out), &info)?;
+        for (k, v) in versions() {
+            report = report.version(k, v);
+        }
+        let files = report.write(out)?;
+        println!(
+            "wrote {} and {}",
+            files.markdown.display(),
+            files.results.display()
+        );
+        Ok(())
+    }
+}

@@ -1,7 +1,8 @@
 //! SAC learners' per-task episode streams and the random / medium / expert slices of them.
 //!
 //! The paper's locomotion datasets are slices of one SAC learner's replay stream per task
-//! (env_facts.md §1.9, §2.9 and pitfall 12: MACAW's `buffers_*_sub_task_0.hdf5`): its first
+//! (MACAW's `buffers_*_sub_task_0.hdf5`, eric-mitchell/macaw, as the paper author's
+//! `gen_macaw.py` in mengsong16/prompt_dt slices them): its first
 //! trajectories are random data, its last are expert data. A [`GroupLearner`] runs
 //! [`model::sac::Sac`] on one task, or goal-conditioned on several (the task parameter appended
 //! to the observation), and keeps every complete episode of each task in order;

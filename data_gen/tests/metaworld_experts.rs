@@ -89,7 +89,7 @@ fn scripted_experts_succeed_and_never_see_the_goal() {
             .map(|(t, _)| *t)
             .collect();
         // Pick-place episodes are 101 steps in the author's protocol; mpdt's grasp is slower
-        // than MuJoCo's on five tasks (README, known limitations), none of them a test task.
+        // than MuJoCo's on five tasks (docs/environments/ml1.md, known limitations), none of them a test task.
         let allowed: &[usize] = match id {
             "ml1-pick-place" => &[5, 8, 21, 30, 49],
             _ => &[],
@@ -101,7 +101,7 @@ fn scripted_experts_succeed_and_never_see_the_goal() {
         let mut firsts: Vec<usize> = results.iter().filter_map(|(_, f)| *f).collect();
         firsts.sort_unstable();
         // Meta-World's scripted policies first succeed at step 33-72 (reach), 53-73 (push)
-        // and 46-61 (pick-place) (env_facts §4-6); a hand that lags less succeeds sooner.
+        // and 46-61 (pick-place) (measured with Meta-World 3.1.1's v2 policies); a hand that lags less succeeds sooner.
         let median = firsts[firsts.len() / 2];
         assert!(
             (20..=90).contains(&median),

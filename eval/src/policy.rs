@@ -3,7 +3,7 @@
 //! The engine keeps every episode's full history and hands it over unchanged; the policy (the
 //! Decision Transformer adapter in the CLI) crops to its context length K, left-pads, scales
 //! returns-to-go by `rtg_scale` and normalises states itself, as kzl's `get_action` does
-//! (dt_facts.md §4). Keeping the raw history here makes the engine model-agnostic: a scripted
+//! (kzl/decision-transformer `decision_transformer.py`). Keeping the raw history here makes the engine model-agnostic: a scripted
 //! controller and a DT implement the same trait.
 
 use crate::EvalError;

@@ -5,7 +5,7 @@
 //! `faults`, …) are extras. The normalised score of a task is that of its mean return, and the
 //! split's score is the mean over tasks: with equal episodes per task this equals the
 //! minimalist-prompt code's mean over all episodes of all test tasks, the score being linear in R
-//! (dt_facts.md §4). Episodes that ended in a physics fault are left out of every statistic and
+//! (`compute_episode_length_normalized_score` in mengsong16/prompt_dt). Episodes that ended in a physics fault are left out of every statistic and
 //! counted in `faults`.
 
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! The batched evaluation engine: every episode of every task runs in lock-step, one policy call
 //! per environment step for all live episodes, then all environments step in parallel.
 //!
-//! Protocol (kzl `evaluate_episode_rtg`, minimalist-prompt evaluation; dt_facts.md §4): RTG at
+//! Protocol (kzl `evaluate_episode_rtg`, the paper author's evaluation in mengsong16/prompt_dt): RTG at
 //! t = 0 is the task's target return, after each step `rtg_next = rtg − reward` (raw; the policy
 //! scales), timesteps count from 0; an episode ends when the environment terminates, truncates
 //! (time limit) or faults. The paper runs 20 episodes per task. Episode `e` of task `i` is reset
@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{BatchPolicy, EpisodeContext, EvalError, EvalTask};
 
-/// Episodes per task in the minimalist-prompt code (dt_facts.md §4).
+/// Episodes per task in the paper author's evaluation (mengsong16/prompt_dt) and the paper.
 pub const DEFAULT_EPISODES_PER_TASK: usize = 20;
 
 /// How to run an evaluation.

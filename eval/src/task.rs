@@ -11,7 +11,7 @@ pub struct EvalTask {
     /// Task index in the problem.
     pub index: usize,
     /// Return-to-go at t = 0: the highest return in the task's dataset (manifest `return_max`;
-    /// minimalist-prompt `max_return_as_target_rtg: true`, dt_facts.md §4).
+    /// `max_return_as_target_rtg: true` in the paper author's configs, mengsong16/prompt_dt).
     pub target_return: f32,
     /// R_random (manifest `random_return`) and R_expert (the expert manifest's `return_max`).
     pub refs: ScoreRefs,

@@ -3,7 +3,7 @@
 //! All activations are token-major `[rows × features]` slices and weights are stored `[out × in]`
 //! (PyTorch/llm.c layout). faer is always called with `Par::Seq` into preallocated outputs; the
 //! parallelism comes from rayon over row chunks (forward and input gradient) or over blocks of
-//! output rows (weight gradient), as measured best in `faer_notes.md`. Every split depends only on
+//! output rows (weight gradient), as measured fastest with `mpdt bench train`. Every split depends only on
 //! the shape, never on the thread count, so results are bit-identical for any rayon pool size.
 
 use crate::scalar::Scalar;

@@ -1,5 +1,5 @@
 //! Activation and activation-gradient buffers, preallocated for one batch shape and reused every
-//! step (fresh large buffers cost page faults that halve GEMM speed, `dt_facts.md` §8).
+//! step (fresh large buffers cost page faults that halved GEMM speed when measured).
 
 use crate::config::ModelConfig;
 use crate::decision_transformer::{TAIL_ROWS, tail_width};

@@ -1,4 +1,5 @@
-//! Prints the Sawyer scene's calibration numbers next to Meta-World's (env_facts §6.1): the
+//! Prints the Sawyer scene's calibration numbers next to Meta-World's (measured
+//! in MuJoCo 4.0.1 on Meta-World v2's reach scene with v3 weld settings): the
 //! gripper-opening curve under a constant close command, the hand's lag behind a mocap moving
 //! at 1 cm per step, the steady-state tracking error and the hand height at the mocap's floor.
 //!

@@ -1,6 +1,6 @@
 //! Environment throughput under uniform random actions in [−1, 1]: what `mpdt bench env` prints
 //! and `cargo bench -p physics_envs` runs for every implemented problem. Benchmarks, not tests:
-//! the README's env-steps/s figures come from here.
+//! the env-steps/s figures of docs/performance.md come from here.
 
 use std::time::Instant;
 

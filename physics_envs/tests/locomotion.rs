@@ -46,8 +46,8 @@ fn specs_match_the_references() {
 
 #[test]
 fn zero_action_settles_at_mujocos_heights() {
-    // MuJoCo (env_facts §1.10, §2.10; peer_baselines zero-action settle): the cheetah torso
-    // settles at 0.5676 with rooty ≈ 0.052, the ant at 0.472 after 200 steps.
+    // MuJoCo 4.0.1 on the same MJCF files, zero action from qpos0: the cheetah torso settles at
+    // 0.5676 with rooty ≈ 0.052, the ant at 0.472 after 200 steps.
     let c = cheetah();
     let mut env = c.task_env(0).unwrap();
     env.set_state(&c.model().qpos0(), &[0.0; 9]);
@@ -101,7 +101,7 @@ fn float_and_shake(model: &ArticulatedModel, mut qpos: Vec<f32>, z_index: usize)
 fn internal_torques_conserve_momentum() {
     // Starting at rest, the centre of mass must not move and the angular momentum must stay
     // zero. For the planar cheetah only x, z and L_y are free of the anchor's reactions.
-    // Measured limitation of rapier's reduced-coordinate integrator (README, "Known
+    // Measured limitation of rapier's reduced-coordinate integrator (docs/environments/locomotion.md, "Known
     // limitations"): under full random torques (scale 1) the drift is large (cheetah L_y
     // 0 -> 19.8, centre of mass 0.66 m; ant 0.1 m); at a tenth of the gears, as here, it is
     // small: ant 1.5 mm and |L| 0.012, cheetah 6.5 mm and L_y 0.25.

@@ -35,7 +35,7 @@ fn spec_matches_the_paper() {
 }
 
 /// MuJoCo 4.0.1 on D4RL's point_maze model: from rest under u = (1, 0), v = 0.238 after one
-/// step and 2.356 after ten (reference/env_facts.md §9.4). Allowed: 5 %.
+/// step and 2.356 after ten (measured with the `mujoco` Python package). Allowed: 5 %.
 #[test]
 fn point_mass_accelerates_like_mujoco() {
     let maze = maze();

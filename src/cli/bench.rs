@@ -1,5 +1,5 @@
 //! `mpdt bench ...`: throughput measurements that print JSON. Benchmarks, not tests: the
-//! numbers in the README come from here.
+//! numbers in docs/performance.md come from here.
 
 use std::time::Instant;
 

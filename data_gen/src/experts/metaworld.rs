@@ -1,7 +1,6 @@
 //! Meta-World's scripted policies for reach, push and pick-place.
 //!
-//! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place}_v2_policy.py` via
-//! reference/env_facts.md §4–6. Each policy picks a target point from the hand and puck
+//! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place}_v2_policy.py`. Each policy picks a target point from the hand and puck
 //! positions in the observation, moves the hand towards it with a proportional gain (the env
 //! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
 //! (`obs[36:39]` = 0), so the policies read it from the privileged state, as the issue demands

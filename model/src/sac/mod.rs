@@ -1,5 +1,6 @@
 //! Soft Actor-Critic (Haarnoja et al. 2018) on the crate's layers: the learner that generates the
-//! locomotion datasets (env_facts.md §1.9, §2.9: the paper's data are per-task SAC replay streams).
+//! locomotion datasets (the paper's data are MACAW's per-task SAC replay buffers, `buffers_*_sub_task_0.hdf5` in
+//! eric-mitchell/macaw's configs).
 
 mod actor;
 mod config;

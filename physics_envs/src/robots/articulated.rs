@@ -3,7 +3,7 @@
 //! The MJCF file (under `assets/`) is parsed once by `rapier3d-mjcf`, which compiles MuJoCo's
 //! defaults, `inertiafromgeom`/`settotalmass` masses and joint frames. The insertion into a
 //! world is ours, because the references' robots need what the generic loader does not do
-//! (reference/rapier_notes.md, "Recommended design"):
+//! (measured with rapier 0.36):
 //!
 //! - reduced coordinates only (impulse-joint chains of these robots blow up);
 //! - a planar root (MuJoCo `rootx`/`rootz`/`rooty`) becomes one 3-DoF joint to a fixed anchor,

@@ -10,13 +10,13 @@
 //! | timestep | one rapier step of 0.0125 s per env step, 4 solver substeps of 6 Gauss-Seidel sweeps; a problem may set its own ([`SolverSettings`]: ML1-Reach 1 of 16) (Meta-World: 5 steps of 0.0025 s) |
 //!
 //! Source: Meta-World `objects/assets/xyz_base.xml`, `scene/basic_scene.xml`,
-//! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`) via
-//! reference/env_facts.md §3; values in `assets/sawyer/scene.toml`.
+//! `sawyer_xyz_env.py` (`set_xyz_action`, `_reset_hand`, `reset_mocap_welds`), Meta-World v2.0.0; values in
+//! `assets/sawyer/scene.toml`.
 //!
 //! Deliberate deviations: one rapier step of 0.0125 s with 4 solver substeps stands in for
 //! MuJoCo's 5 steps of 0.0025 s (rapier rebuilds the multibody mass matrix at every solver
 //! substep, which is most of the cost; the gripper closing curve and the hand lag stay close to Meta-World's,
-//! README "Sawyer physics"), and a problem that never grasps may take one substep
+//! docs/environments/ml1.md), and a problem that never grasps may take one substep
 //! ([`SolverSettings`]: ML1-Reach); the contact softness is rapier's default (60 Hz, ζ 10) because the
 //! spring MuJoCo's solref maps to lets the pads bounce off the puck; the puck is a 16-sided prism
 //! (see `puck_collider`); the reset starts from the arm pose Meta-World's reset ends in instead
@@ -159,7 +159,7 @@ pub struct PuckParams {
 }
 
 /// `[solver.<problem id>]`: one problem's solver budget, in place of `[physics]`'s. The
-/// substeps are the cost of a step and only the grasp needs them (README "Sawyer physics").
+/// substeps are the cost of a step and only the grasp needs them (docs/environments/ml1.md).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSettings {

@@ -3,8 +3,8 @@
 //! and pick-place's own).
 //!
 //! Source: Meta-World v2 `metaworld/envs/reward_utils.py`, `sawyer_xyz_env.py`
-//! (`_gripper_caging_reward`) and `sawyer_pick_place_v2.py` (`_gripper_caging_reward`), via
-//! reference/env_facts.md §3.8 and §6.
+//! (`_gripper_caging_reward`) and `sawyer_pick_place_v2.py` (`_gripper_caging_reward`); the tolerance functions come from
+//! dm_control's `rewards.py`.
 
 use rapier3d::prelude::Vector;
 

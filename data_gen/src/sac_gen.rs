@@ -20,7 +20,7 @@ use std::time::Instant;
 use model::sac::SacConfig;
 use physics_envs::delayed_reward::delay_rewards;
 use physics_envs::seeding::derive_seed;
-use physics_envs::{EnvOptions, ProblemSpec, RewardVariant};
+use physics_envs::{DataSource, EnvOptions, ProblemSpec, RewardVariant};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -50,10 +50,10 @@ pub enum SacMode {
 /// from the per-task learners' `derive_seed(seed, [task])`.
 const MULTI_TASK_TAG: u64 = 1 << 32;
 
-/// Whether `problem`'s medium and expert data come from SAC learners (the locomotion
-/// problems; the others have scripted experts).
-pub fn learns_with_sac(problem: &str) -> bool {
-    matches!(problem, "cheetah-vel" | "ant-dir")
+/// Whether a problem's medium and expert data come from SAC learners (its task file's
+/// `[paper] data = "sac"`: the locomotion problems; the others have scripted experts).
+pub fn learns_with_sac(spec: &ProblemSpec) -> bool {
+    spec.paper.data == DataSource::Sac
 }
 
 /// Environment steps per task of the default preset in multi-task mode (`mpdt gen

@@ -5,8 +5,8 @@
 use physics_envs::seeding::derive_seed;
 use physics_envs::time_limit::TimeLimit;
 use physics_envs::{
-    Env, EnvError, EnvOptions, EpisodeEnd, Fault, Privileged, Problem, ProblemError, ProblemSpec,
-    RewardVariant, Split, Step, Task,
+    DataSource, Env, EnvError, EnvOptions, EpisodeEnd, Fault, PaperDefaults, Privileged, Problem,
+    ProblemError, ProblemSpec, RewardVariant, Split, Step, Task,
 };
 
 use eval::{
@@ -47,6 +47,13 @@ impl MockProblem {
                 reward_variants: vec![RewardVariant::Dense],
                 rtg_scale: 1.0,
                 has_success: true,
+                paper: PaperDefaults {
+                    learned_prompt_len: 3,
+                    trajectory_episodes: 1,
+                    trajectory_steps: 2,
+                    iterations: 1,
+                    data: DataSource::Scripted,
+                },
             },
             faults: false,
             endless: false,

@@ -13,6 +13,7 @@ pub mod episode_end;
 pub mod error;
 pub mod maze_layout;
 pub mod mutation;
+pub mod paper_defaults;
 pub mod problem;
 pub mod robots;
 pub mod seeding;
@@ -24,6 +25,7 @@ pub use env::{Env, Fault, Privileged, Step};
 pub use episode_end::EpisodeEnd;
 pub use error::{EnvError, ProblemError};
 pub use maze_layout::MazeLayout;
+pub use paper_defaults::{DataSource, PaperDefaults};
 pub use problem::{
     EnvOptions, PROBLEM_IDS, Problem, ProblemSpec, RewardVariant, Split, Task, problem,
 };

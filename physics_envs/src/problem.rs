@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::delayed_reward::DelayedReward;
 use crate::episode_end::{EndAtSuccess, EpisodeEnd};
+use crate::paper_defaults::PaperDefaults;
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
@@ -116,6 +117,9 @@ pub struct ProblemSpec {
     pub rtg_scale: f32,
     /// Whether the problem defines a success test.
     pub has_success: bool,
+    /// The paper's DT settings for this problem and where its data come from (the task
+    /// file's `[paper]` table).
+    pub paper: PaperDefaults,
 }
 
 impl ProblemSpec {

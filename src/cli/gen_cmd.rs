@@ -83,14 +83,14 @@ pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
 }
 
 /// Whether `--quality` on `env` asks for SAC learner data.
-fn uses_sac(env: &str, quality: &str) -> bool {
-    learns_with_sac(env) && quality != "random"
+fn uses_sac(env: &str, quality: &str) -> anyhow::Result<bool> {
+    Ok(learns_with_sac(physics_envs::problem(env)?.spec()) && quality != "random")
 }
 
 /// Runs the generation and prints a per-task summary.
 pub fn run(args: &GenArgs) -> anyhow::Result<()> {
     let reward = args.reward.as_deref().map(parse_reward).transpose()?;
-    if uses_sac(&args.env, &args.quality) {
+    if uses_sac(&args.env, &args.quality)? {
         return run_sac(args, reward);
     }
     let quality: Quality = args.quality.parse()?;

@@ -1,27 +1,5 @@
-//! The paper's per-problem hyperparameters (appendix tables "Problem-specific hyperparameters
-//! of Task-Learned-DT and Pure-Learned-DT", "... of Trajectory-DT" and "Common
-//! hyperparameters").
-
-/// Learned prompt length L = 3n of Task-Learned-DT and Pure-Learned-DT.
-pub fn learned_prompt_len(problem: &str) -> usize {
-    match problem {
-        "cheetah-vel" | "ant-dir" | "ml1-pick-place" => 15,
-        _ => 30,
-    }
-}
-
-/// Trajectory-DT's prompt: J episodes of H steps.
-pub fn trajectory_prompt(problem: &str) -> (usize, usize) {
-    match problem {
-        "cheetah-vel" | "ant-dir" => (1, 5),
-        _ => (1, 2),
-    }
-}
-
-/// Maximum training iterations.
-pub fn iterations(problem: &str) -> u64 {
-    if problem == "ml10" { 15_500 } else { 6_000 }
-}
+//! The paper's rules that hold for every problem (appendix table "Common hyperparameters");
+//! the per-problem values are each problem's `[paper]` table (`physics_envs::PaperDefaults`).
 
 /// Learning rate: 1e-3 for a learned prompt of length 30, 1e-4 otherwise.
 pub fn learning_rate(learned_prompt_len: usize) -> f64 {

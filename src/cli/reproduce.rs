@@ -82,6 +82,8 @@ pub(super) struct Study {
     pub methods: Vec<Method>,
     /// Whether this is the prompt-length ablation.
     pub ablation: bool,
+    /// Whether the data come from SAC learners (a generation root with `expert/` inside).
+    sac: bool,
     /// The runs, in training and report order.
     pub specs: Vec<RunSpec>,
     /// The directory of the expert dataset studied (given or generated).
@@ -96,6 +98,7 @@ impl Study {
         }
         let problem = physics_envs::problem(&args.env)?;
         let name = problem.spec().name.clone();
+        let sac = learns_with_sac(problem.spec());
         let ablation = match args.ablation.as_deref() {
             None => false,
             Some("prompt-length") => true,
@@ -116,11 +119,7 @@ impl Study {
         let data = match &args.data {
             Some(dir) => dir.clone(),
             None => {
-                let suffix = if learns_with_sac(&args.env) {
-                    "sac"
-                } else {
-                    "expert"
-                };
+                let suffix = if sac { "sac" } else { "expert" };
                 args.out.join("data").join(format!("{}-{suffix}", args.env))
             }
         };
@@ -132,6 +131,7 @@ impl Study {
             name,
             methods,
             ablation,
+            sac,
             specs,
             data,
         })
@@ -139,7 +139,7 @@ impl Study {
 
     /// The expert dataset's directory: SAC problems study the `expert/` of a generation root.
     fn expert_dir(&self) -> PathBuf {
-        if self.args.data.is_none() && learns_with_sac(&self.args.env) {
+        if self.args.data.is_none() && self.sac {
             self.data.join("expert")
         } else {
             self.data.clone()
@@ -189,7 +189,7 @@ impl Study {
         let m = ds.manifest();
         let matches = m.problem == *problem
             && m.quality == "expert"
-            && (learns_with_sac(problem) || m.episodes_per_task == self.preset.gen_episodes);
+            && (self.sac || m.episodes_per_task == self.preset.gen_episodes);
         Ok(matches.then_some(ds))
     }
 
@@ -221,7 +221,7 @@ impl Study {
         }
         let problem = &self.args.env;
         let start = Instant::now();
-        if learns_with_sac(problem) {
+        if self.sac {
             let sac_preset = if self.preset.name == "smoke" {
                 "quick"
             } else {

@@ -9,8 +9,8 @@ use model::{
     AdamWConfig, Checkpoint, DecisionTransformer, EvalHook, ModelConfig, Policy, PromptKind,
     StateStats, TrainConfig, train_with_eval,
 };
-use physics_envs::Split;
 use physics_envs::seeding::derive_seed;
+use physics_envs::{PaperDefaults, Split};
 use serde::{Deserialize, Serialize};
 
 use super::eval_cmd::EvalInputs;
@@ -127,11 +127,13 @@ fn parse_stats(s: &str) -> anyhow::Result<StateStatsSource> {
 }
 
 /// The prompt variant for a method name and the problem's defaults.
-pub fn prompt_kind(method: &str, problem: &str, args: &TrainArgs) -> anyhow::Result<PromptKind> {
-    let learned = args
-        .prompt_len
-        .unwrap_or(paper::learned_prompt_len(problem));
-    let (j, h) = paper::trajectory_prompt(problem);
+pub fn prompt_kind(
+    method: &str,
+    paper: &PaperDefaults,
+    args: &TrainArgs,
+) -> anyhow::Result<PromptKind> {
+    let learned = args.prompt_len.unwrap_or(paper.learned_prompt_len);
+    let (j, h) = (paper.trajectory_episodes, paper.trajectory_steps);
     Ok(match method {
         "dt" => PromptKind::Dt,
         "task-dt" => PromptKind::TaskDt,
@@ -167,7 +169,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     let m = dataset.manifest();
     let problem = physics_envs::problem(&m.problem)?;
     let spec = problem.spec();
-    let prompt = prompt_kind(&args.method, &m.problem, args)?;
+    let prompt = prompt_kind(&args.method, &spec.paper, args)?;
     let model = ModelConfig::new(m.obs_dim, m.act_dim, m.task_dim)
         .hidden(args.hidden)
         .layers(args.layers)
@@ -179,7 +181,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     let lr = args
         .lr
         .unwrap_or(paper::learning_rate(prompt.learned_tokens() * 3));
-    let iterations = args.iters.unwrap_or(paper::iterations(&m.problem));
+    let iterations = args.iters.unwrap_or(spec.paper.iterations);
     let optim = AdamWConfig {
         lr,
         warmup_steps: args

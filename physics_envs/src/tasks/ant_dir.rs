@@ -14,6 +14,8 @@
 
 use serde::Deserialize;
 
+use crate::paper_defaults::PaperDefaults;
+
 use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
@@ -62,6 +64,7 @@ pub struct HealthParams {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TaskFile {
+    paper: PaperDefaults,
     episode: EpisodeParams,
     physics: PhysicsParams,
     health: HealthParams,
@@ -87,7 +90,14 @@ impl AntDir {
                 split: e.split,
             }),
         )?;
-        let base = LocomotionProblem::load(ANT, &LAYOUT, file.episode, file.physics, tasks)?;
+        let base = LocomotionProblem::load(
+            ANT,
+            &LAYOUT,
+            file.paper.checked(ANT_DIR_TASKS.0, "paper")?,
+            file.episode,
+            file.physics,
+            tasks,
+        )?;
         Ok(Self {
             base,
             health: file.health,

@@ -14,6 +14,8 @@
 
 use serde::Deserialize;
 
+use crate::paper_defaults::PaperDefaults;
+
 use crate::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
@@ -56,6 +58,7 @@ struct Entry {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TaskFile {
+    paper: PaperDefaults,
     episode: EpisodeParams,
     physics: PhysicsParams,
     task: Vec<Entry>,
@@ -79,8 +82,14 @@ impl CheetahVel {
                 split: e.split,
             }),
         )?;
-        let base =
-            LocomotionProblem::load(HALF_CHEETAH, &LAYOUT, file.episode, file.physics, tasks)?;
+        let base = LocomotionProblem::load(
+            HALF_CHEETAH,
+            &LAYOUT,
+            file.paper.checked(CHEETAH_VEL_TASKS.0, "paper")?,
+            file.episode,
+            file.physics,
+            tasks,
+        )?;
         Ok(Self { base })
     }
 

@@ -9,6 +9,7 @@ use rand_distr::StandardNormal;
 use rapier3d::math::Vector;
 use serde::Deserialize;
 
+use crate::paper_defaults::PaperDefaults;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::{
     Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task,
@@ -86,6 +87,7 @@ impl LocomotionProblem {
     pub(crate) fn load(
         robot: (&str, &str),
         layout: &Layout,
+        paper: PaperDefaults,
         episode: EpisodeParams,
         physics: PhysicsParams,
         tasks: Vec<Task>,
@@ -114,6 +116,7 @@ impl LocomotionProblem {
             reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: episode.rtg_scale,
             has_success: false,
+            paper,
         };
         Ok(Self {
             spec,

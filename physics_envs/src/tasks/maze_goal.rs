@@ -19,6 +19,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::Deserialize;
 
+use crate::paper_defaults::PaperDefaults;
+
 use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::point_maze::{PointMassParams, PointMaze};
@@ -77,6 +79,7 @@ struct TaskEntry {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TaskFile {
+    paper: PaperDefaults,
     task: Vec<TaskEntry>,
 }
 
@@ -145,6 +148,7 @@ impl Maze2d {
             },
             rtg_scale: RTG_SCALE,
             has_success: true,
+            paper: file.paper.checked(MAZE2D_TASKS.0, "paper")?,
         };
         Ok(Self {
             spec,

@@ -23,6 +23,8 @@ use std::sync::Arc;
 use rapier3d::prelude::Vector;
 use serde::Deserialize;
 
+use crate::paper_defaults::PaperDefaults;
+
 use crate::assets::{ML1_TASKS, SAWYER_SCENE, parse_toml};
 use crate::env::validate_action;
 use crate::robots::sawyer::{SawyerModel, SawyerScene, SceneParams};
@@ -186,6 +188,8 @@ struct TaskEntry {
 struct TaskFile {
     /// The test task indices per problem id.
     split: BTreeMap<String, Vec<usize>>,
+    /// The paper's settings per problem id.
+    paper: BTreeMap<String, PaperDefaults>,
     ranges: Ranges,
     episode: EpisodeSection,
     task: Vec<TaskEntry>,
@@ -287,6 +291,11 @@ impl Ml1 {
             .max_path_length
             .get(id)
             .ok_or_else(|| bad(format!("[episode.max_path_length] has no entry for {id}")))?;
+        let paper = file
+            .paper
+            .get(id)
+            .ok_or_else(|| bad(format!("[paper.{id}] is missing")))?
+            .checked(ML1_TASKS.0, &format!("paper.{id}"))?;
         let tasks = goals
             .iter()
             .enumerate()
@@ -312,6 +321,7 @@ impl Ml1 {
             reward_variants: vec![RewardVariant::Dense, RewardVariant::Delayed],
             rtg_scale: file.episode.rtg_scale,
             has_success: true,
+            paper,
         };
         Ok(Self {
             kind,

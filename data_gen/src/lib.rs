@@ -16,6 +16,7 @@ pub mod policy;
 pub mod rollout;
 pub mod sac_checkpoint;
 pub mod sac_gen;
+pub mod sac_log;
 pub mod sac_stream;
 pub mod sac_streams;
 pub mod summary;

@@ -18,7 +18,7 @@
 use std::ops::Range;
 
 use indicatif::ProgressBar;
-use model::sac::{Sac, SacConfig};
+use model::sac::{Sac, SacConfig, SacMetrics};
 use physics_envs::seeding::derive_seed;
 use physics_envs::{Env, EnvOptions, Problem};
 
@@ -33,6 +33,93 @@ pub struct LearnerStream {
     pub env_steps: u64,
     /// Episodes dropped because the simulator faulted (their transitions never reach replay).
     pub faulted: usize,
+}
+
+/// The learner's updates during one episode, averaged (CleanRL's `losses/*` scalars).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeLosses {
+    /// Gradient updates in the episode.
+    pub updates: u64,
+    /// Mean `qf1_loss`.
+    pub qf1_loss: f64,
+    /// Mean `qf2_loss`.
+    pub qf2_loss: f64,
+    /// Mean of the batches' mean Q₁(s, a).
+    pub qf1_values: f64,
+    /// Mean of the batches' mean Q₂(s, a).
+    pub qf2_values: f64,
+    /// Mean actor loss over the updates that had an actor step.
+    pub actor_loss: Option<f64>,
+    /// Mean temperature loss over the updates that tuned α.
+    pub alpha_loss: Option<f64>,
+    /// α after the episode's last update.
+    pub alpha: f64,
+}
+
+/// Sums of [`SacMetrics`] over an episode.
+#[derive(Debug, Default)]
+struct LossSums {
+    n: u64,
+    q: [f64; 4],
+    actor: (f64, u64),
+    alpha_loss: (f64, u64),
+    alpha: f64,
+}
+
+impl LossSums {
+    fn add(&mut self, m: &SacMetrics) {
+        self.n += 1;
+        for (s, v) in self
+            .q
+            .iter_mut()
+            .zip([m.qf1_loss, m.qf2_loss, m.qf1_values, m.qf2_values])
+        {
+            *s += v;
+        }
+        if let Some(a) = m.actor_loss {
+            self.actor = (self.actor.0 + a, self.actor.1 + 1);
+        }
+        if let Some(a) = m.alpha_loss {
+            self.alpha_loss = (self.alpha_loss.0 + a, self.alpha_loss.1 + 1);
+        }
+        self.alpha = m.alpha;
+    }
+
+    fn mean(&self) -> Option<EpisodeLosses> {
+        let n = self.n as f64;
+        let avg = |(s, k): (f64, u64)| (k > 0).then(|| s / k as f64);
+        (self.n > 0).then(|| EpisodeLosses {
+            updates: self.n,
+            qf1_loss: self.q[0] / n,
+            qf2_loss: self.q[1] / n,
+            qf1_values: self.q[2] / n,
+            qf2_values: self.q[3] / n,
+            actor_loss: avg(self.actor),
+            alpha_loss: avg(self.alpha_loss),
+            alpha: self.alpha,
+        })
+    }
+}
+
+/// What one episode of a [`GroupLearner`] was: its outcome and the learner's updates during it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeLog {
+    /// The task.
+    pub task: usize,
+    /// The episode's index among the task's episodes (faulted ones included).
+    pub episode: u64,
+    /// Environment steps of the episode.
+    pub length: u64,
+    /// Its return under the reward the learner learns from.
+    pub episode_return: f64,
+    /// Whether the success flag was set at any step.
+    pub success: bool,
+    /// Whether the simulator faulted (the episode is not in the stream).
+    pub faulted: bool,
+    /// The learner's environment steps over all its tasks after the episode.
+    pub learner_steps: u64,
+    /// The updates' means; `None` in the uniform-random warm-up.
+    pub losses: Option<EpisodeLosses>,
 }
 
 /// One task a [`GroupLearner`] plays, and what it has played on it.
@@ -111,13 +198,12 @@ impl GroupLearner {
 
     /// Plays rounds in `envs` (`envs[i]` is `tasks[i]`'s environment) until every task has at
     /// least `steps` environment steps, finishing the episode running at the budget. After each
-    /// episode `after(self, n)` is called with its step count `n`; an error from it stops the
-    /// run.
+    /// episode `after(self, log)` is called with what it was; an error from it stops the run.
     pub fn run(
         &mut self,
         envs: &mut [Box<dyn Env>],
         steps: u64,
-        mut after: impl FnMut(&Self, u64) -> Result<(), DataError>,
+        mut after: impl FnMut(&Self, &EpisodeLog) -> Result<(), DataError>,
     ) -> Result<(), DataError> {
         assert_eq!(envs.len(), self.tasks.len(), "one environment per task");
         while self.tasks.iter().any(|t| t.stream.env_steps < steps) {
@@ -126,17 +212,29 @@ impl GroupLearner {
             if self.tasks[i].stream.env_steps >= steps {
                 continue;
             }
-            let n = self.play_episode(i, envs[i].as_mut())?;
-            after(self, n)?;
+            let mut log = self.play_episode(i, envs[i].as_mut())?;
+            log.learner_steps = self.env_steps();
+            after(self, &log)?;
         }
         Ok(())
     }
 
     /// One episode of `tasks[i]`: every transition reaches the learner, a complete one the
-    /// stream. Returns its step count.
-    fn play_episode(&mut self, i: usize, env: &mut dyn Env) -> Result<u64, DataError> {
+    /// stream. Returns its log (`learner_steps` is filled in by the caller).
+    fn play_episode(&mut self, i: usize, env: &mut dyn Env) -> Result<EpisodeLog, DataError> {
         let played = &mut self.tasks[i];
         let path = [played.task as u64, played.episodes_started];
+        let mut log = EpisodeLog {
+            task: played.task,
+            episode: played.episodes_started,
+            length: 0,
+            episode_return: 0.0,
+            success: false,
+            faulted: false,
+            learner_steps: 0,
+            losses: None,
+        };
+        let mut sums = LossSums::default();
         let mut obs = env.reset(derive_seed(self.seed, &path));
         played.episodes_started += 1;
         let condition = &played.condition;
@@ -144,19 +242,27 @@ impl GroupLearner {
         let stream = &mut played.stream;
         let mut episode = Episode::default();
         let mut x = input(&obs);
-        let start = stream.env_steps;
         loop {
             let action = self.learner.act(&x);
             let step = env.step(&action)?;
             stream.env_steps += 1;
+            log.length += 1;
             if step.fault.is_some() {
                 stream.faulted += 1;
-                return Ok(stream.env_steps - start);
+                log.faulted = true;
+                log.losses = sums.mean();
+                return Ok(log);
             }
+            log.episode_return += f64::from(step.reward);
+            log.success |= step.success;
             let next_x = input(&step.obs);
             // truncation keeps the real next observation and bootstraps (`done` = terminated)
-            self.learner
-                .observe(&x, &action, step.reward, &next_x, step.terminated);
+            if let Some(m) =
+                self.learner
+                    .observe(&x, &action, step.reward, &next_x, step.terminated)
+            {
+                sums.add(&m);
+            }
             episode.observations.extend_from_slice(&obs);
             episode.actions.extend_from_slice(&action);
             episode.rewards.push(step.reward);
@@ -164,7 +270,8 @@ impl GroupLearner {
             episode.terminated = step.terminated;
             if step.done() {
                 stream.episodes.push(episode);
-                return Ok(stream.env_steps - start);
+                log.losses = sums.mean();
+                return Ok(log);
             }
             obs = step.obs;
             x = next_x;
@@ -188,8 +295,8 @@ pub fn learn_task(
     let mut envs = vec![problem.make_env(task, options)?];
     let (o, a) = (envs[0].obs_dim(), envs[0].act_dim());
     let mut learner = GroupLearner::new(vec![(task, Vec::new())], sac, o, a, seed);
-    learner.run(&mut envs, steps, |_, n| {
-        bar.inc(n);
+    learner.run(&mut envs, steps, |_, log| {
+        bar.inc(log.length);
         Ok(())
     })?;
     Ok(learner.tasks.remove(0).stream)

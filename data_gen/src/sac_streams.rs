@@ -5,6 +5,8 @@
 //! ROOT/streams/wall.json                       the generation's wall time so far, seconds
 //! ROOT/streams/task_NN.checkpoint.safetensors  per-task mode: task NN's learner mid-run
 //! ROOT/streams/learner_GG.checkpoint.safetensors  multi-task mode: learner GG mid-run
+//! ROOT/streams/{task_NN,learner_GG}.metrics.jsonl  the learner's episodes and losses, one line
+//!                                              each ([`crate::sac_log`])
 //! ROOT/streams/task_NN.npz                     task NN's whole stream (D4RL arrays), once finished
 //! ROOT/streams/task_NN.json                    its step and fault counts and the npz's sha256
 //! ```
@@ -28,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{sha256_hex, write_atomic};
 use crate::sac_gen::SacMode;
+use crate::sac_log::SacLog;
 use crate::sac_stream::{GroupLearner, LearnerStream};
 use crate::{DataError, SacGenConfig, TaskArrays, npz, sac_checkpoint};
 
@@ -245,6 +248,7 @@ impl Streams {
         };
         let resumed = learner.env_steps();
         progress.steps.inc(resumed);
+        let mut log = SacLog::open(&self.log_path(g, tasks), resumed)?;
         let mut saved = resumed;
         // SAC learns from the per-step reward; delayed datasets are written from it
         let options = EnvOptions::default().reward(self.reward.per_step());
@@ -254,16 +258,19 @@ impl Streams {
             .collect::<Result<Vec<_>, _>>()?;
         let target = steps.min(budget);
         let below_budget = |l: &GroupLearner| l.tasks.iter().any(|t| t.stream.env_steps < budget);
-        learner.run(&mut envs, target, |l, n| {
-            progress.steps.inc(n);
+        learner.run(&mut envs, target, |l, episode| {
+            progress.steps.inc(episode.length);
+            log.append(episode)?;
             let at = l.env_steps();
             if below_budget(l) && at - saved >= self.cfg.checkpoint_every {
+                log.flush()?;
                 self.checkpoint(&checkpoint, l)?;
                 saved = at;
             }
             Ok(())
         })?;
         let env_steps = learner.env_steps() - resumed;
+        log.flush()?;
         if below_budget(&learner) {
             if learner.env_steps() > saved {
                 self.checkpoint(&checkpoint, &learner)?;
@@ -298,6 +305,13 @@ impl Streams {
             ),
             env_steps,
         })
+    }
+
+    /// The learner's episode log ([`crate::sac_log`]), named as its checkpoint.
+    fn log_path(&self, g: usize, tasks: &[usize]) -> PathBuf {
+        let checkpoint = self.checkpoint_path(g, tasks);
+        let name = checkpoint.file_name().unwrap_or_default().to_string_lossy();
+        checkpoint.with_file_name(name.replace(".checkpoint.safetensors", ".metrics.jsonl"))
     }
 
     /// A per-task learner's checkpoint is named by its task, a multi-task learner's by its

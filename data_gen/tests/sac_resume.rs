@@ -109,8 +109,8 @@ fn a_multi_task_run_stopped_mid_way_resumes_to_the_same_bytes() {
     let stream_files = fs::read_dir(whole.path().join("streams")).unwrap().count();
     assert_eq!(
         stream_files,
-        2 + 2 * 40,
-        "config, wall time, npz + json per task"
+        2 + 2 * 40 + 4,
+        "config, wall time, npz + json per task, a log per learner"
     );
 
     let cut = tempfile::tempdir().unwrap();

@@ -166,25 +166,39 @@ fn report_shows_both_tables_with_the_numbers_of_results_json() {
     assert_eq!(loaded, report.study, "results.json round-trips");
 
     let header = "| Problem | Task-Learned-DT | Task-DT | Trajectory-DT | Pure-Learned-DT | DT |";
-    for (heading, split) in [
-        ("unseen tasks\n", Split::Test),
-        ("seen (training) tasks\n", Split::Train),
+    // unseen tasks: one table per paper table (Maze2D has its own); seen tasks: one table.
+    // Each problem's row is followed by the paper's where the paper has one (it reports no
+    // seen-task numbers for Maze2D).
+    let unseen_main = table_rows(&md, "### Comparison on five benchmark problems\n");
+    let unseen_maze = table_rows(&md, "### Comparison on Maze2D\n");
+    let seen = table_rows(&md, "seen (training) tasks\n");
+    assert_eq!(
+        unseen_main.len(),
+        4,
+        "header, rule, Cheetah-Velocity + paper: {unseen_main:?}"
+    );
+    assert_eq!(
+        unseen_maze.len(),
+        4,
+        "header, rule, Maze2D + paper: {unseen_maze:?}"
+    );
+    assert_eq!(
+        seen.len(),
+        5,
+        "header, rule, Maze2D, Cheetah-Velocity + paper: {seen:?}"
+    );
+    assert_eq!(
+        unseen_maze[3],
+        "| Maze2D (paper) | **23.00 ± 2.56** | 17.58 ± 2.49 | 18.34 ± 2.89 | 2.04 ± 0.37 | 2.21 ± 1.30 |"
+    );
+    for (split, maze_rows, cheetah_rows) in [
+        (Split::Test, &unseen_maze, &unseen_main),
+        (Split::Train, &seen, &seen),
     ] {
-        let rows = table_rows(&md, heading);
-        assert_eq!(rows[0], header, "{heading}");
-        // each problem's row is followed by the paper's, where the paper has one (it reports
-        // no seen-task numbers for Maze2D)
-        let expected_rows = match split {
-            Split::Test => 6,
-            Split::Train => 5,
-        };
+        assert_eq!(maze_rows[0], header, "{split}");
+        assert_eq!(cheetah_rows[0], header, "{split}");
         assert_eq!(
-            rows.len(),
-            expected_rows,
-            "header, rule, Maze2D (+ paper), Cheetah-Velocity + paper: {rows:?}"
-        );
-        assert_eq!(
-            *rows.last().unwrap(),
+            *cheetah_rows.last().unwrap(),
             match split {
                 Split::Test =>
                     "| Cheetah-Velocity (paper) | 88.43 ± 3.15 | **92.29 ± 3.81** | 91.64 ± 1.83 | 53.42 ± 2.17 | 48.72 ± 1.02 |",
@@ -205,10 +219,13 @@ fn report_shows_both_tables_with_the_numbers_of_results_json() {
                 if k == 0 { format!("**{cell}**") } else { cell }
             })
             .collect();
-        assert_eq!(rows[2], format!("| Maze2D | {} |", expected.join(" | ")));
+        assert_eq!(
+            maze_rows[2],
+            format!("| Maze2D | {} |", expected.join(" | "))
+        );
     }
     assert_eq!(
-        table_rows(&md, "unseen tasks\n")[2],
+        unseen_maze[2],
         "| Maze2D | **24.00 ± 0.82** | 20.00 ± 0.82 | 16.00 ± 0.82 | 12.00 ± 0.82 | 8.00 ± 0.82 |"
     );
     assert!(

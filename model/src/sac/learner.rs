@@ -31,6 +31,10 @@ pub struct SacMetrics {
     pub qf1_loss: f64,
     /// `losses/qf2_loss`.
     pub qf2_loss: f64,
+    /// `losses/qf1_values`: the mean Q₁(s, a) of the batch.
+    pub qf1_values: f64,
+    /// `losses/qf2_values`: the mean Q₂(s, a) of the batch.
+    pub qf2_values: f64,
     /// `losses/actor_loss` of the last actor update in this step, if the step had one.
     pub actor_loss: Option<f64>,
     /// `losses/alpha_loss`, if the temperature was updated in this step.
@@ -224,6 +228,9 @@ impl Sac {
             &self.batch.act,
             &target,
         );
+        // the critic's forward on (s, a) is still in the workspace
+        let mean = |q: &[f32]| q.iter().map(|&v| f64::from(v)).sum::<f64>() / q.len() as f64;
+        let (qf1_values, qf2_values) = (mean(ws.critic.q(0)), mean(ws.critic.q(1)));
         let q_lr = self.cfg.q_lr;
         self.critic_opt
             .step(&adam, &mut self.critic_params, &self.critic_grads, q_lr);
@@ -231,6 +238,8 @@ impl Sac {
         let mut metrics = SacMetrics {
             qf1_loss: qf1_loss as f64,
             qf2_loss: qf2_loss as f64,
+            qf1_values,
+            qf2_values,
             actor_loss: None,
             alpha_loss: None,
             alpha: alpha as f64,

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Copies a finished study's report into docs/results under one name:
+#   scripts/publish_study.sh runs/ml1-reach-quick ml1-reach-quick
+# writes docs/results/NAME.md (its figure links renamed), NAME.json (results.json),
+# NAME-study.json (study.json) and NAME-curves.{png,svg}.
+set -euo pipefail
+study=${1:?usage: publish_study.sh STUDY_DIR NAME}
+name=${2:?usage: publish_study.sh STUDY_DIR NAME}
+out=$(cd "$(dirname "$0")/.." && pwd)/docs/results
+for f in report.md results.json study.json; do
+    [[ -f "$study/$f" ]] || { echo "publish_study.sh: $study/$f missing: is the study finished?" >&2; exit 1; }
+done
+stem=learning_curves
+[[ -f "$study/prompt_length_curves.png" ]] && stem=prompt_length_curves
+cp "$study/results.json" "$out/$name.json"
+cp "$study/study.json" "$out/$name-study.json"
+cp "$study/$stem.png" "$out/$name-curves.png"
+cp "$study/$stem.svg" "$out/$name-curves.svg"
+sed "s/($stem\.png)/($name-curves.png)/; s/($stem\.svg)/($name-curves.svg)/" \
+    "$study/report.md" > "$out/$name.md"
+echo "published $study as docs/results/$name.{md,json} with its curves"

@@ -316,6 +316,20 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
         ],
         "unknown preset 'huge'",
     );
+
+    // data simulated with another physics revision are refused by name, with the way out
+    let path = data.join("manifest.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut manifest: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let current = manifest["physics_revision"].as_str().unwrap().to_string();
+    assert!(current.starts_with("maze2d-s"), "{current}");
+    manifest["physics_revision"] = "maze2d-s0-000000000000".into();
+    std::fs::write(&path, manifest.to_string()).unwrap();
+    fails_with_one_line(
+        &["eval", "--run", r, "--split", "test", "--episodes", "1"],
+        &format!("physics revision maze2d-s0-000000000000, this build simulates {current}"),
+    );
+    fails_with_one_line(&tiny("1"), "regenerate the data");
 }
 
 /// Two identical `mpdt train` runs write byte-identical checkpoints; one byte flipped inside a

@@ -13,10 +13,7 @@ pub const MANIFEST: &str = "manifest.json";
 
 /// Hex sha256 of bytes.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex::encode(Sha256::digest(bytes))
 }
 
 /// Writes `bytes` to `path` via a temporary file in the same directory and a rename, so a

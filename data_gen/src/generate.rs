@@ -344,6 +344,7 @@ pub(crate) fn manifest(
         faulted_episodes,
         tasks,
         wall_seconds: None,
+        physics_revision: Some(spec.physics_revision.clone()),
     }
 }
 

@@ -1,7 +1,11 @@
 //! `manifest.json`: what a dataset directory holds and where it came from.
 
-use physics_envs::{EpisodeEnd, RewardVariant, Split};
+use std::path::Path;
+
+use physics_envs::{EpisodeEnd, ProblemSpec, RewardVariant, Split};
 use serde::{Deserialize, Serialize};
+
+use crate::DataError;
 
 /// Manifest format version; bumped when fields change meaning (3: episodes end by
 /// `episode_end`, R_expert is `return_max`).
@@ -89,11 +93,43 @@ pub struct Manifest {
     /// seed fixes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_seconds: Option<f64>,
+    /// The problem's physics revision the data were simulated with
+    /// (`physics_envs::revision`); absent in manifests written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics_revision: Option<String>,
 }
 
 impl Manifest {
     /// The record of task `index`.
     pub fn task(&self, index: usize) -> Option<&TaskRecord> {
         self.tasks.iter().find(|t| t.index == index)
+    }
+
+    /// Checks that the data were simulated with the physics `spec` simulates now, so that
+    /// training and evaluation never mix data of an older simulator with the current one.
+    /// Data of a manifest that predates the record cannot be checked and pass, with a warning
+    /// on stderr.
+    pub fn check_physics(&self, spec: &ProblemSpec, dir: &Path) -> Result<(), DataError> {
+        match &self.physics_revision {
+            Some(r) if *r == spec.physics_revision => Ok(()),
+            Some(r) => Err(DataError::Invalid(format!(
+                "{}: simulated with physics revision {r}, this build simulates {}; regenerate \
+                 the data with this build (`mpdt gen --env {} --quality {} ...`, or delete the \
+                 study's data/ directory and run `mpdt reproduce` again)",
+                dir.display(),
+                spec.physics_revision,
+                self.problem,
+                self.quality
+            ))),
+            None => {
+                eprintln!(
+                    "warning: {}: the manifest records no physics revision (written before \
+                     revisions were recorded); it cannot be checked against this build's {}",
+                    dir.display(),
+                    spec.physics_revision
+                );
+                Ok(())
+            }
+        }
     }
 }

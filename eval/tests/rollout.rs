@@ -54,6 +54,7 @@ impl MockProblem {
                     iterations: 1,
                     data: DataSource::Scripted,
                 },
+                physics_revision: "mock-s1-000000000000".into(),
             },
             faults: false,
             endless: false,

@@ -55,7 +55,7 @@ fn digest<'a>(
         field(&mut h, k.as_bytes());
         field(&mut h, v.as_bytes());
     }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    hex::encode(h.finalize())
 }
 
 /// `v` with every object's keys in sorted order.

@@ -15,6 +15,7 @@ pub mod maze_layout;
 pub mod mutation;
 pub mod paper_defaults;
 pub mod problem;
+pub mod revision;
 pub mod robots;
 pub mod seeding;
 pub mod tasks;

@@ -120,6 +120,8 @@ pub struct ProblemSpec {
     /// The paper's DT settings for this problem and where its data come from (the task
     /// file's `[paper]` table).
     pub paper: PaperDefaults,
+    /// What its datasets are simulated with ([`crate::revision`]); manifests record it.
+    pub physics_revision: String,
 }
 
 impl ProblemSpec {

@@ -63,6 +63,7 @@ impl EvalInputs {
             dataset.dir().display(),
             m.quality
         );
+        m.check_physics(physics_envs::problem(&m.problem)?.spec(), dataset.dir())?;
         let indices = dataset.split_indices(split);
         let tasks = indices
             .iter()

@@ -35,7 +35,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
                         "act_dim": s.act_dim, "task_dim": s.task_dim, "episode_len": s.episode_len,
                         "episode_end": s.episode_end, "train_tasks": train, "test_tasks": test,
                         "reward_variants": s.reward_variants, "rtg_scale": s.rtg_scale,
-                        "paper": s.paper,
+                        "paper": s.paper, "physics_revision": s.physics_revision,
                     });
                     println!("{line}");
                 } else {

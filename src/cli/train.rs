@@ -169,6 +169,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     let m = dataset.manifest();
     let problem = physics_envs::problem(&m.problem)?;
     let spec = problem.spec();
+    m.check_physics(spec, dataset.dir())?;
     let prompt = prompt_kind(&args.method, &spec.paper, args)?;
     let model = ModelConfig::new(m.obs_dim, m.act_dim, m.task_dim)
         .hidden(args.hidden)

@@ -149,23 +149,11 @@ fn read_adam(file: &StateFile, name: &str, opt: &mut AdamW) -> Result<()> {
     Ok(())
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 fn unhex(file: &StateFile, text: &str) -> Result<[u8; 32]> {
     let mut key = [0u8; 32];
-    let ok = text.len() == 64
-        && key.iter_mut().enumerate().all(|(i, k)| {
-            u8::from_str_radix(&text[2 * i..2 * i + 2], 16)
-                .map(|b| *k = b)
-                .is_ok()
-        });
-    if ok {
-        Ok(key)
-    } else {
-        Err(file.bad(format!("sac.rng.key = {text:?} is not 64 hex digits")))
-    }
+    hex::decode_to_slice(text, &mut key)
+        .map_err(|_| file.bad(format!("sac.rng.key = {text:?} is not 64 hex digits")))?;
+    Ok(key)
 }
 
 impl Sac {
@@ -190,7 +178,7 @@ impl Sac {
         file.put_tensor("sac.replay.reward", &b.reward);
         file.put_tensor("sac.replay.done", &b.done);
         file.put_value("sac.replay.head", b.head);
-        file.put_value("sac.rng.key", hex(&self.rng.get_seed()));
+        file.put_value("sac.rng.key", hex::encode(self.rng.get_seed()));
         file.put_value("sac.rng.stream", self.rng.get_stream());
         file.put_value("sac.rng.word_pos", self.rng.get_word_pos());
     }

@@ -71,6 +71,10 @@ struct TaskFile {
     task: Vec<Entry>,
 }
 
+/// Simulator-code revision of Ant-Direction ([`crate::revision`]): raise it when a change of
+/// its code (or of the locomotion code it shares) changes what a step computes.
+pub const SIM_REVISION: u32 = 1;
+
 /// The Ant-Direction problem: the robot and its 50 goal directions.
 #[derive(Debug, Clone)]
 pub struct AntDir {
@@ -93,6 +97,8 @@ impl AntDir {
         let base = LocomotionProblem::load(
             ANT,
             &LAYOUT,
+            SIM_REVISION,
+            &file.health,
             file.paper.checked(ANT_DIR_TASKS.0, "paper")?,
             file.episode,
             file.physics,

@@ -64,6 +64,10 @@ struct TaskFile {
     task: Vec<Entry>,
 }
 
+/// Simulator-code revision of Cheetah-Velocity ([`crate::revision`]): raise it when a change
+/// of its code (or of the locomotion code it shares) changes what a step computes.
+pub const SIM_REVISION: u32 = 1;
+
 /// The Cheetah-Velocity problem: the robot and its 40 goal velocities.
 #[derive(Debug, Clone)]
 pub struct CheetahVel {
@@ -85,6 +89,8 @@ impl CheetahVel {
         let base = LocomotionProblem::load(
             HALF_CHEETAH,
             &LAYOUT,
+            SIM_REVISION,
+            &(),
             file.paper.checked(CHEETAH_VEL_TASKS.0, "paper")?,
             file.episode,
             file.physics,

@@ -1,6 +1,7 @@
 //! What Cheetah-Velocity and Ant-Direction share: an MJCF robot advanced with a frame skip,
 //! reset to its nominal pose plus noise, and a task list read from `assets/`.
 
+use std::fmt::Debug;
 use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
@@ -10,6 +11,7 @@ use rapier3d::math::Vector;
 use serde::Deserialize;
 
 use crate::paper_defaults::PaperDefaults;
+use crate::revision::physics_revision;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::{
     Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task,
@@ -83,15 +85,26 @@ pub struct LocomotionProblem {
 }
 
 impl LocomotionProblem {
-    /// Parses the robot, checks it against `layout` and builds the problem's spec.
+    /// Parses the robot, checks it against `layout` and builds the problem's spec; its physics
+    /// revision covers simulator code revision `sim_revision`, the robot, the episode and physics
+    /// settings and `extra` (the family's own settings).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn load(
         robot: (&str, &str),
         layout: &Layout,
+        sim_revision: u32,
+        extra: &dyn Debug,
         paper: PaperDefaults,
         episode: EpisodeParams,
         physics: PhysicsParams,
         tasks: Vec<Task>,
     ) -> Result<Self, ProblemError> {
+        let revision = physics_revision(
+            layout.id,
+            sim_revision,
+            robot.1,
+            &(&episode, &physics, extra),
+        );
         let model = ArticulatedModel::from_mjcf(robot.0, robot.1, physics)?;
         let found = (model.actuators().len(), model.nq(), model.nv());
         if found != (layout.act_dim, layout.nq, layout.nv) {
@@ -117,6 +130,7 @@ impl LocomotionProblem {
             rtg_scale: episode.rtg_scale,
             has_success: false,
             paper,
+            physics_revision: revision,
         };
         Ok(Self {
             spec,

@@ -20,6 +20,7 @@ use rand_distr::StandardNormal;
 use serde::Deserialize;
 
 use crate::paper_defaults::PaperDefaults;
+use crate::revision::physics_revision;
 
 use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS, parse_toml};
 use crate::env::validate_action;
@@ -88,6 +89,10 @@ struct TaskFile {
 /// keeps returns-to-go of order 1.
 pub const RTG_SCALE: f32 = 1.0;
 
+/// Simulator-code revision of Maze2D ([`crate::revision`]): raise it when a change of its
+/// code changes what a step computes.
+pub const SIM_REVISION: u32 = 1;
+
 /// The Maze2D-medium problem: the layout, the point mass and the 26 goal tasks.
 #[derive(Debug, Clone)]
 pub struct Maze2d {
@@ -103,6 +108,7 @@ impl Maze2d {
     /// indices run 0, 1, 2, ...
     pub fn load() -> Result<Self, ProblemError> {
         let asset: MazeAsset = parse_toml(MAZE2D_MEDIUM)?;
+        let revision = physics_revision("maze2d", SIM_REVISION, "", &asset);
         let layout = MazeLayout::parse(
             &asset.layout.rows,
             asset.layout.wall_offset,
@@ -149,6 +155,7 @@ impl Maze2d {
             rtg_scale: RTG_SCALE,
             has_success: true,
             paper: file.paper.checked(MAZE2D_TASKS.0, "paper")?,
+            physics_revision: revision,
         };
         Ok(Self {
             spec,

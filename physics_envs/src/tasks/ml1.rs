@@ -25,8 +25,9 @@ use serde::Deserialize;
 
 use crate::paper_defaults::PaperDefaults;
 
-use crate::assets::{ML1_TASKS, SAWYER_SCENE, parse_toml};
+use crate::assets::{ML1_TASKS, SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::env::validate_action;
+use crate::revision::physics_revision;
 use crate::robots::sawyer::{SawyerModel, SawyerScene, SceneParams};
 use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
@@ -220,6 +221,10 @@ fn check_solver_keys(params: &SceneParams) -> Result<(), ProblemError> {
     }
 }
 
+/// Simulator-code revision of the ML1 problems ([`crate::revision`]): raise it when a change
+/// of the Sawyer, scene, reward or success code changes what a step computes.
+pub const SIM_REVISION: u32 = 1;
+
 /// One ML1 problem: the Sawyer scene, its 50 tasks and the reward of its kind.
 pub struct Ml1 {
     kind: Ml1Kind,
@@ -240,7 +245,9 @@ impl Ml1 {
         };
         let params = SceneParams::load()?;
         check_solver_keys(&params)?;
-        let model = Arc::new(SawyerModel::with_params(params.for_problem(kind.id()))?);
+        let params = params.for_problem(kind.id());
+        let scene = params.clone();
+        let model = Arc::new(SawyerModel::with_params(params)?);
         let r = &file.ranges;
         let mut objects = Vec::new();
         let mut goals = Vec::new();
@@ -322,6 +329,12 @@ impl Ml1 {
             rtg_scale: file.episode.rtg_scale,
             has_success: true,
             paper,
+            physics_revision: physics_revision(
+                kind.id(),
+                SIM_REVISION,
+                SAWYER_URDF.1,
+                &(scene, max_path_length),
+            ),
         };
         Ok(Self {
             kind,

@@ -26,8 +26,13 @@ skip() {
 [[ $(id -u) == 0 ]] || skip "starting munged, slurmctld and slurmd here needs root"
 if ! command -v slurmctld > /dev/null || ! command -v munged > /dev/null; then
     command -v apt-get > /dev/null || skip "no slurmctld/munged and no apt-get to install them"
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-        slurm-wlm munge > /dev/null || skip "apt-get could not install slurm-wlm and munge"
+    install() {
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+            slurm-wlm munge > /dev/null
+    }
+    # a fresh machine may have no package lists yet
+    install || { apt-get update -qq > /dev/null && install; } ||
+        skip "apt-get could not install slurm-wlm and munge"
 fi
 
 work=$(mktemp -d /tmp/mpdt-slurm.XXXXXX)

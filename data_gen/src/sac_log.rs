@@ -95,7 +95,7 @@ pub struct LogLine {
 
 impl From<&EpisodeLog> for LogLine {
     fn from(log: &EpisodeLog) -> Self {
-        let l = log.losses;
+        let l = log.losses.map(|l| l.mean);
         Self {
             global_step: log.learner_steps,
             task: log.task,
@@ -104,7 +104,7 @@ impl From<&EpisodeLog> for LogLine {
             episodic_length: log.length,
             success: log.success,
             faulted: log.faulted,
-            updates: l.map_or(0, |l| l.updates),
+            updates: log.losses.map_or(0, |l| l.updates),
             qf1_loss: l.map(|l| l.qf1_loss),
             qf2_loss: l.map(|l| l.qf2_loss),
             qf1_values: l.map(|l| l.qf1_values),
@@ -180,6 +180,7 @@ impl SacLog {
 mod tests {
     use super::*;
     use crate::sac_stream::EpisodeLosses;
+    use model::sac::SacMetrics;
 
     fn episode(step: u64, losses: bool) -> EpisodeLog {
         EpisodeLog {
@@ -192,13 +193,15 @@ mod tests {
             learner_steps: step,
             losses: losses.then_some(EpisodeLosses {
                 updates: 10,
-                qf1_loss: 0.5,
-                qf2_loss: 0.25,
-                qf1_values: -2.0,
-                qf2_values: -2.5,
-                actor_loss: Some(1.0),
-                alpha_loss: None,
-                alpha: 0.2,
+                mean: SacMetrics {
+                    qf1_loss: 0.5,
+                    qf2_loss: 0.25,
+                    qf1_values: -2.0,
+                    qf2_values: -2.5,
+                    actor_loss: Some(1.0),
+                    alpha_loss: None,
+                    alpha: 0.2,
+                },
             }),
         }
     }

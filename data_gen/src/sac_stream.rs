@@ -40,20 +40,9 @@ pub struct LearnerStream {
 pub struct EpisodeLosses {
     /// Gradient updates in the episode.
     pub updates: u64,
-    /// Mean `qf1_loss`.
-    pub qf1_loss: f64,
-    /// Mean `qf2_loss`.
-    pub qf2_loss: f64,
-    /// Mean of the batches' mean Q₁(s, a).
-    pub qf1_values: f64,
-    /// Mean of the batches' mean Q₂(s, a).
-    pub qf2_values: f64,
-    /// Mean actor loss over the updates that had an actor step.
-    pub actor_loss: Option<f64>,
-    /// Mean temperature loss over the updates that tuned α.
-    pub alpha_loss: Option<f64>,
-    /// α after the episode's last update.
-    pub alpha: f64,
+    /// Their means: of the actor and temperature losses over the updates that had them; α is
+    /// the value after the last update.
+    pub mean: SacMetrics,
 }
 
 /// Sums of [`SacMetrics`] over an episode.
@@ -90,13 +79,15 @@ impl LossSums {
         let avg = |(s, k): (f64, u64)| (k > 0).then(|| s / k as f64);
         (self.n > 0).then(|| EpisodeLosses {
             updates: self.n,
-            qf1_loss: self.q[0] / n,
-            qf2_loss: self.q[1] / n,
-            qf1_values: self.q[2] / n,
-            qf2_values: self.q[3] / n,
-            actor_loss: avg(self.actor),
-            alpha_loss: avg(self.alpha_loss),
-            alpha: self.alpha,
+            mean: SacMetrics {
+                qf1_loss: self.q[0] / n,
+                qf2_loss: self.q[1] / n,
+                qf1_values: self.q[2] / n,
+                qf2_values: self.q[3] / n,
+                actor_loss: avg(self.actor),
+                alpha_loss: avg(self.alpha_loss),
+                alpha: self.alpha,
+            },
         })
     }
 }

@@ -214,19 +214,20 @@ impl GroupLearner {
     /// stream. Returns its log (`learner_steps` is filled in by the caller).
     fn play_episode(&mut self, i: usize, env: &mut dyn Env) -> Result<EpisodeLog, DataError> {
         let played = &mut self.tasks[i];
-        let path = [played.task as u64, played.episodes_started];
-        let mut log = EpisodeLog {
-            task: played.task,
-            episode: played.episodes_started,
-            length: 0,
-            episode_return: 0.0,
-            success: false,
-            faulted: false,
+        let (task, index) = (played.task, played.episodes_started);
+        // the log of the episode so far; a faulted step counts in its length, not its return
+        let log = |episode: &Episode, faulted: bool, sums: &LossSums| EpisodeLog {
+            task,
+            episode: index,
+            length: episode.rewards.len() as u64 + u64::from(faulted),
+            episode_return: episode.rewards.iter().fold(0.0, |a, &r| a + f64::from(r)),
+            success: episode.success,
+            faulted,
             learner_steps: 0,
-            losses: None,
+            losses: sums.mean(),
         };
         let mut sums = LossSums::default();
-        let mut obs = env.reset(derive_seed(self.seed, &path));
+        let mut obs = env.reset(derive_seed(self.seed, &[task as u64, index]));
         played.episodes_started += 1;
         let condition = &played.condition;
         let input = |obs: &[f32]| -> Vec<f32> { obs.iter().chain(condition).copied().collect() };
@@ -237,15 +238,10 @@ impl GroupLearner {
             let action = self.learner.act(&x);
             let step = env.step(&action)?;
             stream.env_steps += 1;
-            log.length += 1;
             if step.fault.is_some() {
                 stream.faulted += 1;
-                log.faulted = true;
-                log.losses = sums.mean();
-                return Ok(log);
+                return Ok(log(&episode, true, &sums));
             }
-            log.episode_return += f64::from(step.reward);
-            log.success |= step.success;
             let next_x = input(&step.obs);
             // truncation keeps the real next observation and bootstraps (`done` = terminated)
             if let Some(m) =
@@ -260,9 +256,9 @@ impl GroupLearner {
             episode.success |= step.success;
             episode.terminated = step.terminated;
             if step.done() {
+                let done = log(&episode, false, &sums);
                 stream.episodes.push(episode);
-                log.losses = sums.mean();
-                return Ok(log);
+                return Ok(done);
             }
             obs = step.obs;
             x = next_x;

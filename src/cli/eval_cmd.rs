@@ -63,7 +63,6 @@ impl EvalInputs {
             dataset.dir().display(),
             m.quality
         );
-        m.check_physics(physics_envs::problem(&m.problem)?.spec(), dataset.dir())?;
         let indices = dataset.split_indices(split);
         let tasks = indices
             .iter()
@@ -172,6 +171,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let split = parse_split(&args.split)?;
     let config = load_run_config(&args.run)?;
     let dataset = Dataset::open(&config.data)?;
+    // `mpdt train` checked it when the run started; the data may have been regenerated since
+    let spec = physics_envs::problem(&config.problem)?;
+    dataset
+        .manifest()
+        .check_physics(spec.spec(), dataset.dir())?;
     let checkpoint = args.run.join("checkpoint.safetensors");
     let policy =
         Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;

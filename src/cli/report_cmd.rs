@@ -71,8 +71,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         .with_context(|| format!("--out {}: not a file name", args.out.display()))?
         .to_string_lossy()
         .into_owned();
-    let mut merged = StudyResults::default();
-    let mut report_parts = Vec::new();
+    // The report's figures, settings, timings and versions are separate lists, so one pass
+    // over the studies fills each in study order.
+    let mut report = Report::new(args.title.clone(), StudyResults::default());
+    for (k, v) in versions() {
+        report = report.version(k, v);
+    }
     for dir in &args.studies {
         let (info, results) = load_study(dir)?;
         let problem = results
@@ -80,7 +84,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             .into_iter()
             .next()
             .expect("checked: one problem");
-        if let Some(p) = merged.problems.iter().find(|p| p.id == problem.id) {
+        if let Some(p) = report.study.problems.iter().find(|p| p.id == problem.id) {
             anyhow::bail!(
                 "{}: a second study of {} ({}); merge its seeds into one study directory",
                 dir.display(),
@@ -95,46 +99,34 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         for (ext, dst) in [("png", &files.png), ("svg", &files.svg)] {
             copy(&dir.join(format!("{}.{ext}", info.curves)), dst)?;
         }
-        report_parts.push((info, problem.name.clone(), files, dir.clone()));
-        merged.problems.push(problem);
-    }
-    let mut report = Report::new(args.title.clone(), merged);
-    for (info, name, files, _) in &report_parts {
+        let name = &problem.name;
         let seeds: Vec<String> = info.seeds.iter().map(u64::to_string).collect();
-        report = report.plot(
-            format!(
-                "{name}: zero-shot normalised score on the unseen tasks during training (mean ± \
-                 1 std over seeds {})",
-                seeds.join(", ")
-            ),
-            files.clone(),
-        );
-    }
-    for (info, name, _, dir) in &report_parts {
-        let seeds: Vec<String> = info.seeds.iter().map(u64::to_string).collect();
-        report = report.hyperparameter(
-            format!("{name}: study, preset, seeds"),
-            format!("`{}`, {}, {}", dir.display(), info.preset, seeds.join(", ")),
-        );
-    }
-    for (info, name, _, _) in &report_parts {
-        report = report.stage_time(
-            format!("{name} ({}, {} seeds)", info.preset, info.seeds.len()),
-            info.wall_seconds,
-        );
-    }
-    for (k, v) in versions() {
-        report = report.version(k, v);
-    }
-    for (info, name, _, _) in &report_parts {
-        report = report.version(format!("{name} study (build commit)"), info.commit.clone());
+        let seeds = seeds.join(", ");
+        report = report
+            .plot(
+                format!(
+                    "{name}: zero-shot normalised score on the unseen tasks during training \
+                     (mean ± 1 std over seeds {seeds})"
+                ),
+                files,
+            )
+            .hyperparameter(
+                format!("{name}: study, preset, seeds"),
+                format!("`{}`, {}, {seeds}", dir.display(), info.preset),
+            )
+            .stage_time(
+                format!("{name} ({}, {} seeds)", info.preset, info.seeds.len()),
+                info.wall_seconds,
+            )
+            .version(format!("{name} study (build commit)"), info.commit);
+        report.study.problems.push(problem);
     }
     let files = report.write_as(&args.out)?;
     println!(
         "wrote {} and {} from {} studies",
         files.markdown.display(),
         files.results.display(),
-        report_parts.len()
+        report.study.problems.len()
     );
     Ok(())
 }

@@ -70,10 +70,6 @@ pub struct ReproduceArgs {
 pub(super) struct Study {
     /// The arguments.
     args: ReproduceArgs,
-    /// The problem id.
-    pub problem: String,
-    /// The study directory.
-    pub out: PathBuf,
     /// The budget.
     pub preset: Preset,
     /// The problem's display name.
@@ -124,8 +120,6 @@ impl Study {
             }
         };
         Ok(Self {
-            problem: args.env.clone(),
-            out: args.out.clone(),
             args,
             preset,
             name,
@@ -135,6 +129,16 @@ impl Study {
             specs,
             data,
         })
+    }
+
+    /// The problem id.
+    pub fn problem(&self) -> &str {
+        &self.args.env
+    }
+
+    /// The study directory.
+    pub fn out(&self) -> &Path {
+        &self.args.out
     }
 
     /// The expert dataset's directory: SAC problems study the `expert/` of a generation root.
@@ -247,7 +251,7 @@ impl Study {
 }
 
 /// The run's stored results of both splits, if it finished.
-pub(super) fn finished(dir: &Path) -> anyhow::Result<Option<BTreeMap<String, EvalResults>>> {
+fn finished(dir: &Path) -> anyhow::Result<Option<BTreeMap<String, EvalResults>>> {
     let path = results_path(dir);
     if !path.exists() {
         return Ok(None);

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::RunSpec;
 use super::reproduce::Study;
-use super::train::run_config;
+use super::train::load_run_config;
 
 /// Stage wall times: the study's (data generation) in `OUT/stages.json`, each run's (train,
 /// eval) in the run's own `stages.json`.
@@ -109,7 +109,7 @@ impl<'a> StudyReport<'a> {
             let curve = (study.preset.eval_every > 0)
                 .then(|| Curve::load(&spec.dir.join("metrics.jsonl"), Split::Test))
                 .transpose()?;
-            let problem = scores.problem_mut(&study.problem, &study.name);
+            let problem = scores.problem_mut(study.problem(), &study.name);
             match (study.ablation, spec.prompt_len) {
                 // The ablation table is the paper's: unseen tasks only.
                 (true, Some(len)) => problem.add_prompt_length(len, &results["test"]),
@@ -132,7 +132,7 @@ impl<'a> StudyReport<'a> {
     /// Writes `OUT/report.md`, `OUT/results.json` and the learning-curve plots.
     pub fn write(&self) -> anyhow::Result<()> {
         let study = self.study;
-        let (out, name, preset) = (&study.out, &study.name, &study.preset);
+        let (out, name, preset) = (study.out(), &study.name, &study.preset);
         let (scores, curves) = self.scores()?;
         let title = format!("{name}: zero-shot study, preset '{}'", preset.name);
         let mut plot = LearningCurvePlot::new(format!("{name} (unseen tasks)"));
@@ -168,8 +168,13 @@ impl<'a> StudyReport<'a> {
         for (k, v) in preset_json.as_object().expect("a preset is a struct") {
             report = report.hyperparameter(k.clone(), v.to_string());
         }
-        for spec in &study.specs {
-            let config = run_config(&study.train_args(spec), self.dataset)?;
+        // the settings each run was trained with, as stored in its config.toml
+        let configs = study
+            .specs
+            .iter()
+            .map(|spec| load_run_config(&spec.dir))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        for (spec, config) in study.specs.iter().zip(&configs) {
             report = report.hyperparameter(
                 format!(
                     "{} (seed {}): context K, prompt tokens, lr, warm-up steps",
@@ -185,8 +190,7 @@ impl<'a> StudyReport<'a> {
                 ),
             );
         }
-        if let Some(spec) = study.specs.first() {
-            let config = run_config(&study.train_args(spec), self.dataset)?;
+        if let Some(config) = configs.first() {
             report = report
                 .hyperparameter("weight decay", config.train.optim.weight_decay)
                 .hyperparameter("grad clip", config.train.optim.grad_clip)
@@ -212,7 +216,7 @@ impl<'a> StudyReport<'a> {
             report = report.stage_time(stage.clone(), *secs);
         }
         let info = StudyInfo {
-            problem: study.problem.clone(),
+            problem: study.problem().to_string(),
             preset: preset.name.to_string(),
             seeds: preset.seeds.clone(),
             methods: study.methods.iter().map(|m| m.id().to_string()).collect(),

@@ -164,7 +164,8 @@ impl TrainArgs {
     }
 }
 
-/// Builds the run configuration from the arguments and the dataset.
+/// Builds the run configuration from the arguments and the dataset, refusing data simulated
+/// with another physics revision than this build's.
 pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConfig> {
     let m = dataset.manifest();
     let problem = physics_envs::problem(&m.problem)?;

@@ -67,3 +67,15 @@ pub const ML1_TASKS: (&str, &str) = (
     "assets/ml1/tasks.toml",
     include_str!("../../assets/ml1/tasks.toml"),
 );
+
+/// `assets/ml10/tasks.toml`: the ten ML10 meta-tasks, 50 tasks each, and the split.
+pub const ML10_TASKS: (&str, &str) = (
+    "assets/ml10/tasks.toml",
+    include_str!("../../assets/ml10/tasks.toml"),
+);
+
+/// `assets/ml10/fixtures.toml`: the articulated fixtures of the ML10 scenes.
+pub const ML10_FIXTURES: (&str, &str) = (
+    "assets/ml10/fixtures.toml",
+    include_str!("../../assets/ml10/fixtures.toml"),
+);

@@ -1,12 +1,14 @@
-//! Meta-World's scripted policies for reach, push and pick-place.
+//! Meta-World's scripted policies for reach, push, pick-place and the ML10 fixture tasks.
 //!
-//! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place}_v2_policy.py`. Each policy picks a target point from the hand and puck
+//! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place,drawer_close,
+//! window_open,button_press_topdown,door_open}_v2_policy.py`. Each policy picks a target point from the hand and object
 //! positions in the observation, moves the hand towards it with a proportional gain (the env
 //! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
 //! (`obs[36:39]` = 0), so the policies read it from the privileged state, as the issue demands
 //! and as Meta-World's policies would from a goal-visible observation.
 
 use physics_envs::Privileged;
+use physics_envs::tasks::ml10::MetaTask;
 
 use crate::policy::Policy;
 
@@ -19,7 +21,34 @@ pub enum ScriptedTask {
     Push,
     /// `SawyerPickPlaceV2Policy`.
     PickPlace,
+    /// `SawyerDrawerCloseV2Policy`: over the open drawer, down in front of it, push it shut.
+    DrawerClose,
+    /// `SawyerWindowOpenV2Policy`: beside the handle, down, push it along +x.
+    WindowOpen,
+    /// `SawyerButtonPressTopdownV2Policy`: above the button, then straight down on it.
+    ButtonPressTopdown,
+    /// `SawyerDoorOpenV2Policy`: behind the handle with closed fingers, drag it round.
+    DoorOpen,
 }
+
+impl ScriptedTask {
+    /// The policy of an ML10 meta-task, where it is ported.
+    pub fn for_meta_task(meta: MetaTask) -> Option<Self> {
+        match meta {
+            MetaTask::Reach => Some(ScriptedTask::Reach),
+            MetaTask::Push => Some(ScriptedTask::Push),
+            MetaTask::PickPlace => Some(ScriptedTask::PickPlace),
+            MetaTask::DrawerClose => Some(ScriptedTask::DrawerClose),
+            MetaTask::WindowOpen => Some(ScriptedTask::WindowOpen),
+            MetaTask::ButtonPressTopdown => Some(ScriptedTask::ButtonPressTopdown),
+            MetaTask::DoorOpen => Some(ScriptedTask::DoorOpen),
+            MetaTask::PegInsertSide | MetaTask::Sweep | MetaTask::Basketball => None,
+        }
+    }
+}
+
+/// The fixture policies' proportional gain (`move(..., p=25)`).
+const FIXTURE_GAIN: f32 = 25.0;
 
 /// The policies aim 5 mm behind the puck's centre in x.
 const PUCK_OFFSET_X: f32 = -0.005;
@@ -81,6 +110,54 @@ impl MetaWorldExpert {
                     .sqrt();
                 let grip = if d < 0.07 { 1.0 } else { 0.0 };
                 (target, 10.0, grip)
+            }
+            ScriptedTask::DrawerClose => {
+                let d = [puck[0], puck[1], puck[2] - 0.02];
+                let target = if hand[1] > d[1] {
+                    if hand[2] < d[2] + 0.23 {
+                        [hand[0], hand[1], d[2] + 0.5]
+                    } else {
+                        [d[0], d[1] - 0.075, d[2] + 0.23]
+                    }
+                } else if (hand[2] - d[2]).abs() > 0.04 {
+                    [d[0], d[1] - 0.075, d[2]]
+                } else {
+                    d
+                };
+                (target, FIXTURE_GAIN, 1.0)
+            }
+            ScriptedTask::WindowOpen => {
+                let w = [puck[0] - 0.03, puck[1] - 0.03, puck[2] - 0.08];
+                let xy = ((hand[0] - w[0]).powi(2) + (hand[1] - w[1]).powi(2)).sqrt();
+                let target = if xy > 0.04 {
+                    [w[0], w[1], w[2] + 0.3]
+                } else if (hand[2] - w[2]).abs() > 0.02 {
+                    w
+                } else {
+                    [w[0] + 0.1, w[1], w[2]]
+                };
+                (target, FIXTURE_GAIN, 1.0)
+            }
+            ScriptedTask::ButtonPressTopdown => {
+                let xy = ((hand[0] - puck[0]).powi(2) + (hand[1] - puck[1]).powi(2)).sqrt();
+                let target = if xy > 0.04 {
+                    [puck[0], puck[1], puck[2] + 0.1]
+                } else {
+                    puck
+                };
+                (target, FIXTURE_GAIN, 1.0)
+            }
+            ScriptedTask::DoorOpen => {
+                let d = [puck[0] - 0.05, puck[1], puck[2]];
+                let xy = ((hand[0] - d[0]).powi(2) + (hand[1] - d[1]).powi(2)).sqrt();
+                let target = if xy > 0.12 {
+                    [d[0] + 0.06, d[1] + 0.02, d[2] + 0.2]
+                } else if (hand[2] - d[2]).abs() > 0.04 {
+                    [d[0] + 0.06, d[1] + 0.02, d[2]]
+                } else {
+                    d
+                };
+                (target, FIXTURE_GAIN, 1.0)
             }
         }
     }

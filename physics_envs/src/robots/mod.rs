@@ -1,6 +1,7 @@
 //! Robot scenes: rapier worlds built from the descriptions in `assets/`.
 
 pub mod articulated;
+pub mod fixture;
 pub mod point_maze;
 pub mod robot_world;
 pub mod sawyer;

@@ -32,6 +32,7 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs}
 use serde::Deserialize;
 
 use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
+use crate::robots::fixture::{BuiltFixture, FixtureSpec};
 use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, check_joint_links, fold_fixed_links};
 use crate::{Fault, ProblemError};
@@ -224,10 +225,12 @@ pub const ARM_JOINTS: [&str; 7] = [
 /// The finger joints: right, left.
 pub const FINGER_JOINTS: [&str; 2] = ["r_close", "l_close"];
 
-/// Collision groups: robot, puck, static scenery.
+/// Collision groups: robot, puck, static scenery, fixtures.
 const ROBOT: Group = Group::GROUP_1;
 const PUCK: Group = Group::GROUP_2;
 const STATIC: Group = Group::GROUP_3;
+/// The ML10 fixtures: a moving link collides with its own housing.
+const FIXTURE: Group = Group::GROUP_4;
 
 /// The floor is a large box under `floor.height` (MuJoCo's plane), m.
 const FLOOR_HALF_SIZE: f32 = 5.0;
@@ -373,8 +376,22 @@ impl SawyerModel {
         scene
     }
 
+    /// A scene at the home state with `fixture` at `anchor` in place of the puck (the ML10
+    /// scenes; the fixture's joint at 0).
+    pub fn build_fixture(&self, fixture: &FixtureSpec, anchor: [f32; 3]) -> SawyerScene {
+        let mut scene = self.build_world(Some((fixture, anchor)));
+        scene.set_coords(&self.home.coords, &self.home.velocities);
+        scene.set_mocap(self.home.mocap);
+        scene
+    }
+
     /// A scene with every joint at zero (the URDF's nominal pose) and the mocap on the hand.
     pub fn build_nominal(&self) -> SawyerScene {
+        self.build_world(None)
+    }
+
+    /// The arm, the scenery, and either the puck or `fixture` at its anchor.
+    fn build_world(&self, fixture: Option<(&FixtureSpec, [f32; 3])>) -> SawyerScene {
         let p = &self.params;
         let mut world = PhysicsWorld::new();
         world.gravity = vec3(p.physics.gravity);
@@ -469,7 +486,7 @@ impl SawyerModel {
             mb.armature_mut()[dof] = p.gripper.armature;
         }
 
-        let robot_groups = groups(ROBOT, PUCK | STATIC);
+        let robot_groups = groups(ROBOT, PUCK | STATIC | FIXTURE);
         for h in &handles.links {
             for c in &h.colliders {
                 let co = &mut world.colliders[c.handle];
@@ -502,26 +519,18 @@ impl SawyerModel {
             &mut world.bodies,
         );
 
-        let pk = &p.puck;
-        let puck = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(vec3(pk.position))
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(
-                    Vector::ZERO,
-                    pk.mass,
-                    vec3(pk.diag_inertia),
-                )),
-        );
-        world.colliders.insert_with_parent(
-            puck_collider(pk)
-                .density(0.0)
-                .friction(p.friction.puck)
-                .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(groups(PUCK, ROBOT | STATIC)),
-            puck,
-            &mut world.bodies,
-        );
+        let (puck, fixture) = match fixture {
+            Some((spec, anchor)) => {
+                let built = spec.insert(
+                    &mut world,
+                    anchor,
+                    groups(FIXTURE, ROBOT | PUCK | FIXTURE),
+                    p.friction.default,
+                );
+                (None, Some(built))
+            }
+            None => (Some(self.insert_puck(&mut world)), None),
+        };
 
         let [w, x, y, z] = p.mocap.quat;
         let rotation = Rotation::from_xyzw(x, y, z, w).normalize();
@@ -556,9 +565,36 @@ impl SawyerModel {
             pads,
             mocap,
             puck,
+            fixture,
             mocap_position: hand_pose.translation,
             params: self.params.clone(),
         }
+    }
+
+    /// The puck of reach, push and pick-place at its rest position.
+    fn insert_puck(&self, world: &mut PhysicsWorld) -> RigidBodyHandle {
+        let p = &self.params;
+        let pk = &p.puck;
+        let puck = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(vec3(pk.position))
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    pk.mass,
+                    vec3(pk.diag_inertia),
+                )),
+        );
+        world.colliders.insert_with_parent(
+            puck_collider(pk)
+                .density(0.0)
+                .friction(p.friction.puck)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(groups(PUCK, ROBOT | STATIC)),
+            puck,
+            &mut world.bodies,
+        );
+        puck
     }
 }
 
@@ -664,7 +700,10 @@ pub struct SawyerScene {
     claws: [RigidBodyHandle; 2],
     pads: [BodyFrame; 2],
     mocap: RigidBodyHandle,
-    puck: RigidBodyHandle,
+    /// The puck (reach, push, pick-place scenes).
+    puck: Option<RigidBodyHandle>,
+    /// The articulated fixture (ML10 scenes without a puck).
+    fixture: Option<BuiltFixture>,
     mocap_position: Vector,
     params: SceneParams,
 }
@@ -766,14 +805,60 @@ impl SawyerScene {
         (r.distance(l) / self.params.gripper.opening_scale).clamp(0.0, 1.0)
     }
 
+    fn puck_handle(&self) -> RigidBodyHandle {
+        self.puck
+            .expect("a scene with the puck (reach, push, pick-place)")
+    }
+
+    /// The fixture of an ML10 scene built by [`SawyerModel::build_fixture`].
+    pub fn fixture(&self) -> &BuiltFixture {
+        self.fixture.as_ref().expect("a scene built with a fixture")
+    }
+
+    /// The fixture joint's coordinate.
+    pub fn fixture_q(&self) -> f32 {
+        self.fixture().q(&self.world)
+    }
+
+    /// The fixture joint's velocity.
+    pub fn fixture_qdot(&self) -> f32 {
+        self.fixture().qdot(&self.world)
+    }
+
+    /// A site of the fixture's link, in world coordinates.
+    pub fn fixture_site(&self, name: &str) -> Vector {
+        self.fixture().site(&self.world, name)
+    }
+
+    /// A frame of the fixture's link, in world coordinates.
+    pub fn fixture_frame(&self, name: &str) -> Pose {
+        self.fixture().frame(&self.world, name)
+    }
+
+    /// The fixture link's world pose.
+    pub fn fixture_link_pose(&self) -> Pose {
+        self.fixture().link_pose(&self.world)
+    }
+
+    /// The fixture link's origin (MuJoCo's body `xpos`).
+    pub fn fixture_link_position(&self) -> Vector {
+        self.fixture().link_position(&self.world)
+    }
+
+    /// Puts the fixture joint at `q`, at rest.
+    pub fn set_fixture_q(&mut self, q: f32) {
+        let fixture = self.fixture.as_ref().expect("a scene built with a fixture");
+        fixture.set_q(&mut self.world, q);
+    }
+
     /// The puck's position and orientation.
     pub fn puck_pose(&self) -> Pose {
-        self.pose(self.puck)
+        self.pose(self.puck_handle())
     }
 
     /// The puck's linear velocity.
     pub fn puck_velocity(&self) -> Vector {
-        self.world.bodies[self.puck].linvel()
+        self.world.bodies[self.puck_handle()].linvel()
     }
 
     /// The mocap target's position.
@@ -809,7 +894,8 @@ impl SawyerScene {
 
     /// Puts the puck at `p`, upright and at rest (`_set_obj_xyz`).
     pub fn place_puck(&mut self, p: [f32; 3]) {
-        let rb = &mut self.world.bodies[self.puck];
+        let puck = self.puck_handle();
+        let rb = &mut self.world.bodies[puck];
         rb.set_position(Pose::from_translation(vec3(p)), true);
         rb.set_linvel(Vector::ZERO, true);
         rb.set_angvel(Vector::ZERO, true);
@@ -846,9 +932,15 @@ impl SawyerScene {
             return Err(Fault::Quarantined);
         }
         let mb = self.world.robot(self.multibody);
-        let finite = is_finite(mb)
-            && self.puck_pose().translation.is_finite()
-            && self.world.bodies[self.puck].linvel().is_finite();
+        let puck_finite = self.puck.is_none_or(|h| {
+            let rb = &self.world.bodies[h];
+            rb.translation().is_finite() && rb.linvel().is_finite()
+        });
+        let fixture_finite = self
+            .fixture
+            .as_ref()
+            .is_none_or(|f| f.is_finite(&self.world));
+        let finite = is_finite(mb) && puck_finite && fixture_finite;
         if finite {
             Ok(())
         } else {

@@ -1,4 +1,4 @@
-//! Meta-World's reward building blocks: dm_control's `tolerance` with the long-tail sigmoid,
+//! Meta-World's reward building blocks: dm_control's `tolerance` with the long-tail and gaussian sigmoids,
 //! the Hamacher product, and the two gripper-caging rewards (the base class's, used by push,
 //! and pick-place's own).
 //!
@@ -22,6 +22,22 @@ pub fn tolerance(x: f32, lo: f32, hi: f32, margin: f32) -> f32 {
     }
     let d = if x < lo { lo - x } else { x - hi } / margin;
     1.0 / (1.0 + (LONG_TAIL_SCALE * d).powi(2))
+}
+
+/// The gaussian sigmoid's scale for value_at_margin = 0.1: √(−2 ln 0.1).
+const GAUSSIAN_SCALE: f32 = 2.145_966;
+
+/// `tolerance(x, bounds = (lo, hi), margin, sigmoid = "gaussian", value_at_margin = 0.1)`:
+/// 1 inside the bounds, exp(−½ (s·d/margin)²) outside at distance d, 0 outside if margin is 0.
+pub fn tolerance_gaussian(x: f32, lo: f32, hi: f32, margin: f32) -> f32 {
+    if (lo..=hi).contains(&x) {
+        return 1.0;
+    }
+    if margin <= 0.0 {
+        return 0.0;
+    }
+    let d = if x < lo { lo - x } else { x - hi } / margin;
+    (-0.5 * (GAUSSIAN_SCALE * d).powi(2)).exp()
 }
 
 /// The Hamacher t-norm a·b / (a + b − a·b), 0 when both are 0.
@@ -124,6 +140,13 @@ mod tests {
         assert!((tolerance(0.25, 0.0, 0.05, 0.2) - 0.1).abs() < 1e-6);
         assert!((tolerance(-0.2, 0.0, 0.05, 0.2) - 0.1).abs() < 1e-6);
         assert_eq!(tolerance(0.3, 0.0, 0.05, 0.0), 0.0);
+    }
+
+    #[test]
+    fn gaussian_tolerance_is_a_tenth_at_the_margin() {
+        assert_eq!(tolerance_gaussian(0.004, 0.0, 0.005, 0.1), 1.0);
+        assert!((tolerance_gaussian(0.105, 0.0, 0.005, 0.1) - 0.1).abs() < 1e-5);
+        assert_eq!(tolerance_gaussian(0.3, 0.0, 0.05, 0.0), 0.0);
     }
 
     #[test]

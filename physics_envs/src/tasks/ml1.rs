@@ -32,6 +32,7 @@ use crate::robots::sawyer::{SawyerModel, SawyerScene, SceneParams};
 use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
 };
+use crate::tasks::ml10::MetaTask;
 use crate::{
     Env, EnvError, EnvOptions, EpisodeEnd, Privileged, Problem, ProblemError, ProblemSpec,
     RewardVariant, Split, Step, Task,
@@ -203,18 +204,20 @@ fn within(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> bool {
     (0..3).all(|k| p[k] >= lo[k] - RANGE_SLACK && p[k] <= hi[k] + RANGE_SLACK)
 }
 
-/// Every `[solver.<id>]` of the scene file names an ML1 problem.
-fn check_solver_keys(params: &SceneParams) -> Result<(), ProblemError> {
-    match params
-        .solver
-        .keys()
-        .find(|id| !Ml1Kind::ALL.iter().any(|k| k.id() == *id))
-    {
+/// Every `[solver.<id>]` of the scene file names an ML1 problem or an ML10 meta-task
+/// (`ml10-<meta-task>`).
+pub(crate) fn check_solver_keys(params: &SceneParams) -> Result<(), ProblemError> {
+    let known: Vec<String> = Ml1Kind::ALL
+        .iter()
+        .map(|k| k.id().to_string())
+        .chain(MetaTask::ALL.iter().map(|m| m.solver_id()))
+        .collect();
+    match params.solver.keys().find(|id| !known.contains(id)) {
         Some(id) => Err(ProblemError::Asset {
             file: SAWYER_SCENE.0.to_string(),
             message: format!(
-                "[solver.{id}] names no ML1 problem (expected one of {})",
-                Ml1Kind::ALL.map(Ml1Kind::id).join(", ")
+                "[solver.{id}] names no ML1 problem or ML10 meta-task (expected one of {})",
+                known.join(", ")
             ),
         }),
         None => Ok(()),
@@ -246,7 +249,12 @@ impl Ml1 {
         let params = SceneParams::load()?;
         check_solver_keys(&params)?;
         let params = params.for_problem(kind.id());
-        let scene = params.clone();
+        // The revision covers the ML1 solver tables only: ML10's `[solver.ml10-*]` tables do
+        // not change what an ML1 step computes, and its datasets keep their revision.
+        let mut scene = params.clone();
+        scene
+            .solver
+            .retain(|id, _| Ml1Kind::ALL.iter().any(|k| k.id() == id));
         let model = Arc::new(SawyerModel::with_params(params)?);
         let r = &file.ranges;
         let mut objects = Vec::new();
@@ -358,15 +366,12 @@ impl Ml1 {
     /// The un-wrapped environment (no time limit) of `task`.
     pub fn task_env(&self, task: usize) -> Result<Ml1Env, ProblemError> {
         self.spec.task(task)?;
-        Ok(Ml1Env {
-            kind: self.kind,
-            model: Arc::clone(&self.model),
-            obj_init: Vector::from_array(self.objects[task]),
-            target: Vector::from_array(self.goals[task]),
-            scene: None,
-            tcp_init: None,
-            frame: [0.0; FRAME],
-        })
+        Ok(Ml1Env::new(
+            self.kind,
+            Arc::clone(&self.model),
+            Vector::from_array(self.objects[task]),
+            Vector::from_array(self.goals[task]),
+        ))
     }
 }
 
@@ -402,6 +407,20 @@ pub struct Outcome {
 }
 
 impl Ml1Env {
+    /// The environment of `kind` on `model`, the puck reset to `object`, the goal `target`
+    /// (ML10 builds its reach, push and pick-place tasks with it).
+    pub fn new(kind: Ml1Kind, model: Arc<SawyerModel>, object: Vector, target: Vector) -> Self {
+        Self {
+            kind,
+            model,
+            obj_init: object,
+            target,
+            scene: None,
+            tcp_init: None,
+            frame: [0.0; FRAME],
+        }
+    }
+
     /// The running scene (after `reset`).
     pub fn scene(&self) -> &SawyerScene {
         self.scene.as_ref().expect("reset before reading the scene")

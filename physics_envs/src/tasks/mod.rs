@@ -6,3 +6,5 @@ pub mod locomotion;
 pub mod maze_goal;
 pub mod metaworld_reward;
 pub mod ml1;
+pub mod ml10;
+pub mod ml10_fixture;

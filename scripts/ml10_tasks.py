@@ -42,6 +42,16 @@ META_TASKS = [
 ]
 
 
+# mpdt's own physics settings per meta-task (not Meta-World's): the spring of contacts with fixed
+# bodies where the scene's 60 Hz lets a light object give way.
+STATIC_CONTACT = {
+    "basketball": """# The 0.1 kg ball sinks 2.6 cm into the table under the closing fingers at the scene's 60 Hz and
+# the expert never lifts it (0/50 tasks). Measured over the 50 tasks, contacts with fixed bodies
+# at 200 Hz: 48/50, 600 Hz: 50/50, 1000 Hz: 50/50 (median first success 86-87 steps).
+static_contact = { hz = 600.0, damping_ratio = 10.0 }""",
+}
+
+
 def tasks():
     """All 50 draws of every class, drawn before any split reseeds the global RNG."""
     np.random.seed(1)
@@ -119,6 +129,8 @@ if __name__ == "__main__":
         print(f"high = {fmt(hi)}")
         if rejection is not None:
             print(f"min_xy_distance = {rejection}")
+        if mid in STATIC_CONTACT:
+            print(STATIC_CONTACT[mid])
         print("tasks = [")
         for r in rows:
             print(f"  {fmt(r)},")

@@ -103,3 +103,39 @@ fn fixtures_rest_without_contact() {
         }
     }
 }
+
+/// The free objects at reset: sweep's block at its draw (its body origin is the bottom face,
+/// 2 cm up, so it drops onto the table), and v2.0.0's basketball reset: the ball at its XML
+/// position (0, 0.6, 0.03) whatever the draw, the arm kicked by the draw written into joints
+/// j2-j4, so the first hand is far from hand_init.
+#[test]
+fn free_objects_start_where_meta_world_v2_puts_them() {
+    let p = Ml10::load().unwrap();
+    let sweep = position(MetaTask::Sweep) + 5;
+    let draw = p.tables()[8].draws[5].clone();
+    let mut env = p.make_env(sweep, EnvOptions::default()).unwrap();
+    let obs = env.reset(0);
+    assert!((obs[4] - draw[0]).abs() < 1e-4 && (obs[5] - draw[1]).abs() < 1e-4);
+    assert!((obs[6] - 0.02).abs() < 1e-4, "{:?}", &obs[4..7]);
+    assert_eq!(obs[7..11], [1.0, 0.0, 0.0, 0.0]);
+    let mut last = obs;
+    for _ in 0..30 {
+        last = env.step(&[0.0, 0.0, 0.0, -1.0]).unwrap().obs;
+    }
+    assert!(
+        last[6].abs() < 2e-3,
+        "the block rests on the table: {:?}",
+        &last[4..7]
+    );
+
+    let ball = position(MetaTask::Basketball) + 3;
+    let mut env = p.make_env(ball, EnvOptions::default()).unwrap();
+    let obs = env.reset(0);
+    assert!((obs[4] - 0.0).abs() < 1e-4 && (obs[5] - 0.6).abs() < 1e-4);
+    assert!((obs[6] - 0.03).abs() < 1e-4);
+    let hand = &obs[..3];
+    assert!(
+        (hand[0] - 0.0).abs() > 0.1 || (hand[1] - 0.6).abs() > 0.1,
+        "the v2 reset kicks the arm: hand {hand:?}"
+    );
+}

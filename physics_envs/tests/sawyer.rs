@@ -136,7 +136,7 @@ fn gripper_holds_the_puck_while_lifting() {
     go(&mut scene, [0.0, 0.6, 0.12], -1.0, 60);
     go(&mut scene, [0.0, 0.6, 0.05], -1.0, 60);
     go(&mut scene, [0.0, 0.6, 0.05], 1.0, 25);
-    let (puck0, hand0) = (scene.puck_pose().translation, scene.hand_position());
+    let (puck0, hand0) = (scene.object_pose().translation, scene.hand_position());
     let opening = scene.gripper_opening();
     assert!(
         (0.4..0.6).contains(&opening),
@@ -144,7 +144,7 @@ fn gripper_holds_the_puck_while_lifting() {
     );
     go(&mut scene, [0.0, 0.6, 0.17], 1.0, 60);
     let hand_rise = scene.hand_position().z - hand0.z;
-    let lift = scene.puck_pose().translation.z - puck0.z;
+    let lift = scene.object_pose().translation.z - puck0.z;
     assert!(hand_rise >= 0.1, "the hand rose {hand_rise:.3} m");
     assert!(
         lift >= 0.1 && hand_rise - lift < 0.02,
@@ -152,7 +152,7 @@ fn gripper_holds_the_puck_while_lifting() {
     );
     go(&mut scene, [0.0, 0.6, 0.17], -1.0, 40);
     assert!(
-        scene.puck_pose().translation.z < 0.03,
+        scene.object_pose().translation.z < 0.03,
         "released, the puck falls back"
     );
 }
@@ -184,9 +184,9 @@ fn folding_fixed_links_keeps_the_dynamics() {
         let frames = a.link_frames().into_iter().zip(b.link_frames());
         let links = frames.map(|((_, p), (_, q))| p.translation.distance(q.translation));
         let puck = a
-            .puck_pose()
+            .object_pose()
             .translation
-            .distance(b.puck_pose().translation);
+            .distance(b.object_pose().translation);
         links.fold(puck, f32::max)
     };
     assert!(

@@ -1,7 +1,7 @@
 //! Meta-World's scripted policies for reach, push, pick-place and the ML10 fixture tasks.
 //!
 //! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place,drawer_close,
-//! window_open,button_press_topdown,door_open}_v2_policy.py`. Each policy picks a target point from the hand and object
+//! window_open,button_press_topdown,door_open,sweep,basketball}_v2_policy.py`. Each policy picks a target point from the hand and object
 //! positions in the observation, moves the hand towards it with a proportional gain (the env
 //! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
 //! (`obs[36:39]` = 0), so the policies read it from the privileged state, as the issue demands
@@ -29,6 +29,10 @@ pub enum ScriptedTask {
     ButtonPressTopdown,
     /// `SawyerDoorOpenV2Policy`: behind the handle with closed fingers, drag it round.
     DoorOpen,
+    /// `SawyerSweepV2Policy`: grip the block loosely, drag it along +x, let go.
+    Sweep,
+    /// `SawyerBasketballV2Policy`: grasp the ball, lift it, carry it over the hoop.
+    Basketball,
 }
 
 impl ScriptedTask {
@@ -42,9 +46,18 @@ impl ScriptedTask {
             MetaTask::WindowOpen => Some(ScriptedTask::WindowOpen),
             MetaTask::ButtonPressTopdown => Some(ScriptedTask::ButtonPressTopdown),
             MetaTask::DoorOpen => Some(ScriptedTask::DoorOpen),
-            MetaTask::PegInsertSide | MetaTask::Sweep | MetaTask::Basketball => None,
+            MetaTask::Sweep => Some(ScriptedTask::Sweep),
+            MetaTask::Basketball => Some(ScriptedTask::Basketball),
+            MetaTask::PegInsertSide => None,
         }
     }
+}
+
+/// The policies' "far from the object" test of their grip: more than 4 cm away in xy or more
+/// than `dz` in z.
+fn far(hand: [f32; 3], object: [f32; 3], dz: f32) -> bool {
+    let xy = ((hand[0] - object[0]).powi(2) + (hand[1] - object[1]).powi(2)).sqrt();
+    xy > 0.04 || (hand[2] - object[2]).abs() > dz
 }
 
 /// The fixture policies' proportional gain (`move(..., p=25)`).
@@ -158,6 +171,41 @@ impl MetaWorldExpert {
                     d
                 };
                 (target, FIXTURE_GAIN, 1.0)
+            }
+            ScriptedTask::Sweep => {
+                let cube = [puck[0], puck[1], puck[2] + 0.015];
+                let xy = ((hand[0] - cube[0]).powi(2) + (hand[1] - cube[1]).powi(2)).sqrt();
+                let target = if hand[0] < 0.2 && xy > 0.04 {
+                    [cube[0], cube[1], cube[2] + 0.3]
+                } else if hand[0] < 0.2 && (hand[2] - cube[2]).abs() > 0.04 {
+                    cube
+                } else {
+                    [goal[0], goal[1], goal[2] + 0.1]
+                };
+                let grip = if far(hand, puck, 0.15) {
+                    -1.0
+                } else if puck[0] < 0.4 {
+                    0.7
+                } else {
+                    -1.0
+                };
+                (target, FIXTURE_GAIN, grip)
+            }
+            ScriptedTask::Basketball => {
+                let ball = [puck[0], puck[1], puck[2] + 0.01];
+                let xy = ((hand[0] - ball[0]).powi(2) + (hand[1] - ball[1]).powi(2)).sqrt();
+                let target = if xy > 0.04 {
+                    [ball[0], ball[1], ball[2] + 0.3]
+                } else if (hand[2] - ball[2]).abs() > 0.025 {
+                    ball
+                } else if (ball[2] - 0.35).abs() > 0.025 {
+                    [hand[0], hand[1], 0.35]
+                } else {
+                    // The policy aims at y 0.875, z 0.35, not at the reward's target.
+                    [goal[0], 0.875, 0.35]
+                };
+                let grip = if far(hand, puck, 0.15) { -1.0 } else { 0.6 };
+                (target, FIXTURE_GAIN, grip)
             }
         }
     }

@@ -45,6 +45,13 @@ pub enum ColliderSpec {
         /// Half length.
         half_length: f32,
     },
+    /// A sphere.
+    Sphere {
+        /// Centre.
+        center: [f32; 3],
+        /// Radius.
+        radius: f32,
+    },
     /// A capsule along `axis`.
     Capsule {
         /// Centre.
@@ -81,6 +88,9 @@ impl ColliderSpec {
                 half_length,
             } => ColliderBuilder::capsule_y(half_length, radius)
                 .position(Pose::from_parts(vec3(center), along(axis))),
+            ColliderSpec::Sphere { center, radius } => {
+                ColliderBuilder::ball(radius).translation(vec3(center))
+            }
         }
     }
 }
@@ -178,7 +188,7 @@ pub struct FrameSpec {
     pub quat: [f32; 4],
 }
 
-/// One fixture: housing parts and a moving link.
+/// One fixture: housing parts and, for the articulated ones, a moving link.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FixtureSpec {
@@ -186,21 +196,42 @@ pub struct FixtureSpec {
     pub anchor_quat: Option<[f32; 4]>,
     /// The static parts.
     pub part: Vec<PartSpec>,
-    /// The moving link.
-    pub link: LinkSpec,
+    /// The moving link (none for a static fixture such as the basketball hoop).
+    pub link: Option<LinkSpec>,
 }
 
-#[derive(Debug, Deserialize)]
+/// A free object (MuJoCo `freejoint` body) of an ML10 scene: the sweep block, the basketball.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FixtureFile {
-    fixture: BTreeMap<String, FixtureSpec>,
+pub struct ObjectSpec {
+    /// Mass, kg.
+    pub mass: f32,
+    /// Principal inertia about the centre of mass.
+    pub diag_inertia: [f32; 3],
+    /// Centre of mass in the body frame.
+    pub com: [f32; 3],
+    /// Coulomb friction.
+    pub friction: f32,
+    /// Collision geoms in the body frame.
+    pub colliders: Vec<ColliderSpec>,
 }
 
-/// Every fixture of `assets/ml10/fixtures.toml`, by name.
-pub fn load_fixtures() -> Result<BTreeMap<String, FixtureSpec>, ProblemError> {
-    let file: FixtureFile = parse_toml(ML10_FIXTURES)?;
+/// The file: fixtures and free objects by name.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneParts {
+    /// Fixtures by name.
+    pub fixture: BTreeMap<String, FixtureSpec>,
+    /// Free objects by name.
+    pub object: BTreeMap<String, ObjectSpec>,
+}
+
+/// Every fixture and free object of `assets/ml10/fixtures.toml`, by name.
+pub fn load_fixtures() -> Result<SceneParts, ProblemError> {
+    let file: SceneParts = parse_toml(ML10_FIXTURES)?;
     for (name, f) in &file.fixture {
-        let j = &f.link.joint;
+        let Some(link) = &f.link else { continue };
+        let j = &link.joint;
         let [lo, hi] = j.limits();
         let bad = |message: String| ProblemError::Asset {
             file: ML10_FIXTURES.0.to_string(),
@@ -213,7 +244,7 @@ pub fn load_fixtures() -> Result<BTreeMap<String, FixtureSpec>, ProblemError> {
             return Err(bad("axis is zero".into()));
         }
     }
-    Ok(file.fixture)
+    Ok(file)
 }
 
 fn vec3(v: [f32; 3]) -> Vector {
@@ -230,7 +261,8 @@ fn quat(q: [f32; 4]) -> Rotation {
 pub struct BuiltFixture {
     spec: FixtureSpec,
     housing: RigidBodyHandle,
-    link: RigidBodyHandle,
+    /// The moving link's body and description.
+    link: Option<(RigidBodyHandle, LinkSpec)>,
     /// The housing's world pose (the anchor).
     anchor: Pose,
 }
@@ -264,7 +296,26 @@ impl FixtureSpec {
                     .insert_with_parent(b.position(local), housing, &mut world.bodies);
             }
         }
-        let l = &self.link;
+        let link = self.link.as_ref().map(|l| {
+            let body = Self::insert_link(world, l, anchor, &collider, housing);
+            (body, l.clone())
+        });
+        BuiltFixture {
+            spec: self.clone(),
+            housing,
+            link,
+            anchor,
+        }
+    }
+
+    /// The moving link `l` on its joint to `housing`.
+    fn insert_link(
+        world: &mut PhysicsWorld,
+        l: &LinkSpec,
+        anchor: Pose,
+        collider: &dyn Fn(&ColliderSpec) -> ColliderBuilder,
+        housing: RigidBodyHandle,
+    ) -> RigidBodyHandle {
         let link = world.bodies.insert(
             RigidBodyBuilder::dynamic()
                 .pose(anchor * Pose::from_translation(vec3(l.pos)))
@@ -303,12 +354,7 @@ impl FixtureSpec {
                 .into(),
         };
         world.impulse_joints.insert(housing, link, joint, true);
-        BuiltFixture {
-            spec: self.clone(),
-            housing,
-            link,
-            anchor,
-        }
+        link
     }
 }
 
@@ -330,18 +376,24 @@ impl BuiltFixture {
 
     /// The link body.
     pub fn link(&self) -> RigidBodyHandle {
+        self.moving().0
+    }
+
+    fn moving(&self) -> &(RigidBodyHandle, LinkSpec) {
         self.link
+            .as_ref()
+            .expect("an articulated fixture (one with a link)")
     }
 
     /// The joint axis in the world frame.
     fn world_axis(&self) -> Vector {
-        self.anchor.rotation * vec3(self.spec.link.joint.axis).normalize()
+        self.anchor.rotation * vec3(self.moving().1.joint.axis).normalize()
     }
 
     /// The link's world pose at joint coordinate `q`.
     fn pose_at(&self, q: f32) -> Pose {
-        let origin = self.anchor * Pose::from_translation(vec3(self.spec.link.pos));
-        match self.spec.link.joint.kind {
+        let origin = self.anchor * Pose::from_translation(vec3(self.moving().1.pos));
+        match self.moving().1.joint.kind {
             JointKind::Slide => {
                 Pose::from_parts(origin.translation + self.world_axis() * q, origin.rotation)
             }
@@ -354,10 +406,10 @@ impl BuiltFixture {
 
     /// The joint coordinate (slide: metres along the axis; hinge: radians about it).
     pub fn q(&self, world: &PhysicsWorld) -> f32 {
-        let pose = *world.bodies[self.link].position();
+        let pose = *world.bodies[self.link()].position();
         let zero = self.pose_at(0.0);
         let axis = self.world_axis();
-        match self.spec.link.joint.kind {
+        match self.moving().1.joint.kind {
             JointKind::Slide => axis.dot(pose.translation - zero.translation),
             JointKind::Hinge => {
                 let r = pose.rotation * zero.rotation.inverse();
@@ -368,8 +420,8 @@ impl BuiltFixture {
 
     /// The joint velocity.
     pub fn qdot(&self, world: &PhysicsWorld) -> f32 {
-        let rb = &world.bodies[self.link];
-        match self.spec.link.joint.kind {
+        let rb = &world.bodies[self.link()];
+        match self.moving().1.joint.kind {
             JointKind::Slide => self.world_axis().dot(rb.linvel()),
             JointKind::Hinge => self.world_axis().dot(rb.angvel()),
         }
@@ -378,7 +430,7 @@ impl BuiltFixture {
     /// Puts the link at coordinate `q`, at rest (MuJoCo's qpos write at reset).
     pub fn set_q(&self, world: &mut PhysicsWorld, q: f32) {
         let pose = self.pose_at(q);
-        let rb = &mut world.bodies[self.link];
+        let rb = &mut world.bodies[self.link()];
         rb.set_position(pose, true);
         rb.set_linvel(Vector::ZERO, true);
         rb.set_angvel(Vector::ZERO, true);
@@ -387,38 +439,40 @@ impl BuiltFixture {
     /// A site of the link, in world coordinates.
     pub fn site(&self, world: &PhysicsWorld, name: &str) -> Vector {
         let p = self
-            .spec
-            .link
+            .moving()
+            .1
             .sites
             .get(name)
             .unwrap_or_else(|| panic!("fixture link has no site '{name}'"));
-        *world.bodies[self.link].position() * vec3(*p)
+        *world.bodies[self.link()].position() * vec3(*p)
     }
 
     /// A frame of the link, in world coordinates.
     pub fn frame(&self, world: &PhysicsWorld, name: &str) -> Pose {
         let f = self
-            .spec
-            .link
+            .moving()
+            .1
             .frames
             .get(name)
             .unwrap_or_else(|| panic!("fixture link has no frame '{name}'"));
-        *world.bodies[self.link].position() * Pose::from_parts(vec3(f.pos), quat(f.quat))
+        *world.bodies[self.link()].position() * Pose::from_parts(vec3(f.pos), quat(f.quat))
     }
 
     /// The link's world pose (MuJoCo's body `xpos`, `xquat`).
     pub fn link_pose(&self, world: &PhysicsWorld) -> Pose {
-        *world.bodies[self.link].position()
+        *world.bodies[self.link()].position()
     }
 
     /// The link origin in world coordinates (MuJoCo's body `xpos`).
     pub fn link_position(&self, world: &PhysicsWorld) -> Vector {
-        world.bodies[self.link].translation()
+        world.bodies[self.link()].translation()
     }
 
-    /// Whether the link's state is finite.
+    /// Whether the link's state is finite (a static fixture always is).
     pub fn is_finite(&self, world: &PhysicsWorld) -> bool {
-        let rb = &world.bodies[self.link];
-        rb.translation().is_finite() && rb.linvel().is_finite() && rb.angvel().is_finite()
+        self.link.as_ref().is_none_or(|(h, _)| {
+            let rb = &world.bodies[*h];
+            rb.translation().is_finite() && rb.linvel().is_finite() && rb.angvel().is_finite()
+        })
     }
 }

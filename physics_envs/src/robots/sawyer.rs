@@ -32,7 +32,7 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs}
 use serde::Deserialize;
 
 use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
-use crate::robots::fixture::{BuiltFixture, FixtureSpec};
+use crate::robots::fixture::{BuiltFixture, FixtureSpec, ObjectSpec};
 use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, check_joint_links, fold_fixed_links};
 use crate::{Fault, ProblemError};
@@ -265,6 +265,19 @@ pub struct SawyerModel {
     frames: Vec<LinkFrame>,
     joint_names: Vec<String>,
     home: HomeState,
+    /// A meta-task's own spring for contacts with fixed bodies (table, walls, fixtures), in
+    /// place of `[physics]`'s ([`SawyerModel::with_static_contact`]).
+    static_contact: Option<ContactSpring>,
+}
+
+/// A contact spring: natural frequency and damping ratio.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpring {
+    /// Natural frequency, Hz.
+    pub hz: f32,
+    /// Damping ratio.
+    pub damping_ratio: f32,
 }
 
 impl SawyerModel {
@@ -329,9 +342,19 @@ impl SawyerModel {
                 velocities: Vec::new(),
                 mocap: [0.0; 3],
             },
+            static_contact: None,
         };
         model.home = model.run_hand_reset()?;
         Ok(model)
+    }
+
+    /// This model with `spring` for every contact with a fixed body. rapier's contact springs
+    /// act on accelerations, so a light object squeezed against the table gives way more than
+    /// a heavy one: the basketball sinks into it under the fingers at the scene's 60 Hz.
+    pub fn with_static_contact(mut self, spring: ContactSpring) -> Result<Self, ProblemError> {
+        self.static_contact = Some(spring);
+        self.home = self.run_hand_reset()?;
+        Ok(self)
     }
 
     /// The scene parameters.
@@ -372,14 +395,28 @@ impl SawyerModel {
         let mut scene = self.build_nominal();
         scene.set_coords(&self.home.coords, &self.home.velocities);
         scene.set_mocap(self.home.mocap);
-        scene.place_puck(puck);
+        scene.place_object(puck);
         scene
     }
 
     /// A scene at the home state with `fixture` at `anchor` in place of the puck (the ML10
     /// scenes; the fixture's joint at 0).
     pub fn build_fixture(&self, fixture: &FixtureSpec, anchor: [f32; 3]) -> SawyerScene {
-        let mut scene = self.build_world(Some((fixture, anchor)));
+        self.at_home(self.build_world(SceneObject::None, Some((fixture, anchor))))
+    }
+
+    /// A scene at the home state with the free `object` at `position` (at rest, upright) and,
+    /// where the meta-task has one, a static `fixture` at its anchor.
+    pub fn build_object(
+        &self,
+        object: &ObjectSpec,
+        position: [f32; 3],
+        fixture: Option<(&FixtureSpec, [f32; 3])>,
+    ) -> SawyerScene {
+        self.at_home(self.build_world(SceneObject::Free(object, position), fixture))
+    }
+
+    fn at_home(&self, mut scene: SawyerScene) -> SawyerScene {
         scene.set_coords(&self.home.coords, &self.home.velocities);
         scene.set_mocap(self.home.mocap);
         scene
@@ -387,11 +424,15 @@ impl SawyerModel {
 
     /// A scene with every joint at zero (the URDF's nominal pose) and the mocap on the hand.
     pub fn build_nominal(&self) -> SawyerScene {
-        self.build_world(None)
+        self.build_world(SceneObject::Puck, None)
     }
 
-    /// The arm, the scenery, and either the puck or `fixture` at its anchor.
-    fn build_world(&self, fixture: Option<(&FixtureSpec, [f32; 3])>) -> SawyerScene {
+    /// The arm, the scenery, the scene's free object and its fixture.
+    fn build_world(
+        &self,
+        object: SceneObject,
+        fixture: Option<(&FixtureSpec, [f32; 3])>,
+    ) -> SawyerScene {
         let p = &self.params;
         let mut world = PhysicsWorld::new();
         world.gravity = vec3(p.physics.gravity);
@@ -401,7 +442,9 @@ impl SawyerModel {
         let contact =
             SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
         world.integration_parameters.contact_softness = contact;
-        world.integration_parameters.static_contact_softness = contact;
+        world.integration_parameters.static_contact_softness = self
+            .static_contact
+            .map_or(contact, |s| SpringCoefficients::new(s.hz, s.damping_ratio));
         // Recycled contacts keep their points (and gap) until a pair moves 5 cm: a closing
         // finger then pushes against a stale gap and the grasp has almost no normal force.
         world.integration_parameters.contact_recycling = false;
@@ -519,17 +562,18 @@ impl SawyerModel {
             &mut world.bodies,
         );
 
-        let (puck, fixture) = match fixture {
-            Some((spec, anchor)) => {
-                let built = spec.insert(
-                    &mut world,
-                    anchor,
-                    groups(FIXTURE, ROBOT | PUCK | FIXTURE),
-                    p.friction.default,
-                );
-                (None, Some(built))
-            }
-            None => (Some(self.insert_puck(&mut world)), None),
+        let fixture = fixture.map(|(spec, anchor)| {
+            spec.insert(
+                &mut world,
+                anchor,
+                groups(FIXTURE, ROBOT | PUCK | FIXTURE),
+                p.friction.default,
+            )
+        });
+        let object = match object {
+            SceneObject::Puck => Some(self.insert_puck(&mut world)),
+            SceneObject::Free(spec, position) => Some(insert_object(&mut world, spec, position)),
+            SceneObject::None => None,
         };
 
         let [w, x, y, z] = p.mocap.quat;
@@ -564,7 +608,7 @@ impl SawyerModel {
             claws,
             pads,
             mocap,
-            puck,
+            object,
             fixture,
             mocap_position: hand_pose.translation,
             params: self.params.clone(),
@@ -596,6 +640,46 @@ impl SawyerModel {
         );
         puck
     }
+}
+
+/// What free object a scene holds.
+enum SceneObject<'a> {
+    /// The reach / push / pick-place puck of `[puck]`, at its rest position.
+    Puck,
+    /// An ML10 object at a position.
+    Free(&'a ObjectSpec, [f32; 3]),
+    /// None (the fixture scenes).
+    None,
+}
+
+/// A free object at `position`, upright and at rest; it collides with everything.
+fn insert_object(
+    world: &mut PhysicsWorld,
+    spec: &ObjectSpec,
+    position: [f32; 3],
+) -> RigidBodyHandle {
+    let body = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(vec3(position))
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                vec3(spec.com),
+                spec.mass,
+                vec3(spec.diag_inertia),
+            )),
+    );
+    for c in &spec.colliders {
+        world.colliders.insert_with_parent(
+            c.builder()
+                .density(0.0)
+                .friction(spec.friction)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(groups(PUCK, ROBOT | STATIC | FIXTURE)),
+            body,
+            &mut world.bodies,
+        );
+    }
+    body
 }
 
 /// Sides of the prism standing in for the puck's cylinder.
@@ -700,8 +784,8 @@ pub struct SawyerScene {
     claws: [RigidBodyHandle; 2],
     pads: [BodyFrame; 2],
     mocap: RigidBodyHandle,
-    /// The puck (reach, push, pick-place scenes).
-    puck: Option<RigidBodyHandle>,
+    /// The free object: the puck (reach, push, pick-place) or an ML10 object.
+    object: Option<RigidBodyHandle>,
     /// The articulated fixture (ML10 scenes without a puck).
     fixture: Option<BuiltFixture>,
     mocap_position: Vector,
@@ -805,9 +889,8 @@ impl SawyerScene {
         (r.distance(l) / self.params.gripper.opening_scale).clamp(0.0, 1.0)
     }
 
-    fn puck_handle(&self) -> RigidBodyHandle {
-        self.puck
-            .expect("a scene with the puck (reach, push, pick-place)")
+    fn object_handle(&self) -> RigidBodyHandle {
+        self.object.expect("a scene with a free object")
     }
 
     /// The fixture of an ML10 scene built by [`SawyerModel::build_fixture`].
@@ -851,14 +934,14 @@ impl SawyerScene {
         fixture.set_q(&mut self.world, q);
     }
 
-    /// The puck's position and orientation.
-    pub fn puck_pose(&self) -> Pose {
-        self.pose(self.puck_handle())
+    /// The free object's position and orientation.
+    pub fn object_pose(&self) -> Pose {
+        self.pose(self.object_handle())
     }
 
-    /// The puck's linear velocity.
-    pub fn puck_velocity(&self) -> Vector {
-        self.world.bodies[self.puck_handle()].linvel()
+    /// The free object's linear velocity.
+    pub fn object_velocity(&self) -> Vector {
+        self.world.bodies[self.object_handle()].linvel()
     }
 
     /// The mocap target's position.
@@ -892,9 +975,9 @@ impl SawyerScene {
         ]);
     }
 
-    /// Puts the puck at `p`, upright and at rest (`_set_obj_xyz`).
-    pub fn place_puck(&mut self, p: [f32; 3]) {
-        let puck = self.puck_handle();
+    /// Puts the free object at `p`, upright and at rest (`_set_obj_xyz`).
+    pub fn place_object(&mut self, p: [f32; 3]) {
+        let puck = self.object_handle();
         let rb = &mut self.world.bodies[puck];
         rb.set_position(Pose::from_translation(vec3(p)), true);
         rb.set_linvel(Vector::ZERO, true);
@@ -932,7 +1015,7 @@ impl SawyerScene {
             return Err(Fault::Quarantined);
         }
         let mb = self.world.robot(self.multibody);
-        let puck_finite = self.puck.is_none_or(|h| {
+        let object_finite = self.object.is_none_or(|h| {
             let rb = &self.world.bodies[h];
             rb.translation().is_finite() && rb.linvel().is_finite()
         });
@@ -940,7 +1023,7 @@ impl SawyerScene {
             .fixture
             .as_ref()
             .is_none_or(|f| f.is_finite(&self.world));
-        let finite = is_finite(mb) && puck_finite && fixture_finite;
+        let finite = is_finite(mb) && object_finite && fixture_finite;
         if finite {
             Ok(())
         } else {

@@ -1,9 +1,10 @@
 //! Meta-World's reward building blocks: dm_control's `tolerance` with the long-tail and gaussian sigmoids,
-//! the Hamacher product, and the two gripper-caging rewards (the base class's, used by push,
-//! and pick-place's own).
+//! the Hamacher product, and the gripper-caging rewards (the base class's, used by push and
+//! basketball, pick-place's own and sweep's own).
 //!
 //! Source: Meta-World v2 `metaworld/envs/reward_utils.py`, `sawyer_xyz_env.py`
-//! (`_gripper_caging_reward`) and `sawyer_pick_place_v2.py` (`_gripper_caging_reward`); the tolerance functions come from
+//! (`_gripper_caging_reward`), `sawyer_pick_place_v2.py` and `sawyer_sweep_v2.py` (their own
+//! `_gripper_caging_reward`); the tolerance functions come from
 //! dm_control's `rewards.py`.
 
 use rapier3d::prelude::Vector;
@@ -128,6 +129,34 @@ pub fn pick_place_caging(input: &CagingInput) -> f32 {
     let left_cage = tolerance(left.y - input.obj.y, RADIUS, PAD, margin(left_init));
     let right_cage = tolerance(input.obj.y - right.y, RADIUS, PAD, margin(right_init));
     combine(input, hamacher_product(left_cage, right_cage), XZ, true)
+}
+
+/// sweep-v2's own `_gripper_caging_reward`: signed pad offsets and margins as pick-place's, a
+/// second "gripping" tolerance with bounds (r, r + 0.01), an xz term of 0.005, the gate at
+/// caging > 0.95 and (caging + gripping) / 2; the grip command is not read.
+pub fn sweep_caging(input: &CagingInput) -> f32 {
+    const PAD: f32 = 0.05;
+    const RADIUS: f32 = 0.02;
+    const GRIP_BAND: f32 = 0.01;
+    const XZ: f32 = 0.005;
+    let [left, right] = input.pads;
+    let [left_init, right_init] = input.pads_init;
+    let margin = |pad_init: Vector| ((input.obj.y - pad_init.y).abs() - PAD).abs();
+    let (dl, dr) = (left.y - input.obj.y, input.obj.y - right.y);
+    let (ml, mr) = (margin(left_init), margin(right_init));
+    let y_cage = hamacher_product(
+        tolerance(dl, RADIUS, PAD, ml),
+        tolerance(dr, RADIUS, PAD, mr),
+    );
+    let y_grip = hamacher_product(
+        tolerance(dl, RADIUS, RADIUS + GRIP_BAND, ml),
+        tolerance(dr, RADIUS, RADIUS + GRIP_BAND, mr),
+    );
+    let xz_margin = xz_distance(input.obj_init, input.tcp_init) - XZ;
+    let caging_xz = tolerance(xz_distance(input.tcp, input.obj), 0.0, XZ, xz_margin);
+    let caging = hamacher_product(y_cage, caging_xz);
+    let gripping = if caging > 0.95 { y_grip } else { 0.0 };
+    (caging + gripping) / 2.0
 }
 
 #[cfg(test)]

@@ -43,7 +43,7 @@ pub const OBS_DIM: usize = 39;
 /// Action length.
 pub const ACT_DIM: usize = 4;
 /// One frame of the observation: hand, opening, puck position and quaternion, padding.
-const FRAME: usize = 18;
+pub(crate) const FRAME: usize = 18;
 
 /// Which ML1 problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -385,6 +385,17 @@ impl Problem for Ml1 {
     }
 }
 
+/// Meta-World's 39-d observation: this step's frame, the previous step's, and the goal slot
+/// (zeros: the ML benchmarks hide the goal); `previous` becomes `current`.
+pub(crate) fn observation(current: [f32; FRAME], previous: &mut [f32; FRAME]) -> Vec<f32> {
+    let mut obs = Vec::with_capacity(OBS_DIM);
+    obs.extend_from_slice(&current);
+    obs.extend_from_slice(previous);
+    obs.extend_from_slice(&[0.0; 3]);
+    *previous = current;
+    obs
+}
+
 /// An ML1 environment for one task.
 pub struct Ml1Env {
     kind: Ml1Kind,
@@ -445,7 +456,7 @@ impl Ml1Env {
         let mut f = [0.0; FRAME];
         f[..3].copy_from_slice(&scene.hand_position().to_array());
         f[3] = scene.gripper_opening();
-        let puck = scene.puck_pose();
+        let puck = scene.object_pose();
         f[4..7].copy_from_slice(&puck.translation.to_array());
         let q = puck.rotation;
         f[7..11].copy_from_slice(&[q.x, q.y, q.z, q.w]);
@@ -453,13 +464,7 @@ impl Ml1Env {
     }
 
     fn observe(&mut self) -> Vec<f32> {
-        let current = Self::current_frame(self.scene());
-        let mut obs = Vec::with_capacity(OBS_DIM);
-        obs.extend_from_slice(&current);
-        obs.extend_from_slice(&self.frame);
-        obs.extend_from_slice(&[0.0; 3]);
-        self.frame = current;
-        obs
+        observation(Self::current_frame(self.scene()), &mut self.frame)
     }
 
     /// The v2 reward and success of the state the scene is in after action `action`.
@@ -473,7 +478,7 @@ impl Ml1Env {
         self.kind.evaluate(&RewardInput {
             caging: CagingInput {
                 grip: action[3],
-                obj: scene.puck_pose().translation,
+                obj: scene.object_pose().translation,
                 obj_init: self.obj_init,
                 tcp: scene.tcp_center(),
                 tcp_init,
@@ -533,13 +538,13 @@ impl Env for Ml1Env {
         let scene = self.scene();
         let mut qpos = scene.arm_qpos().to_vec();
         qpos.extend(scene.finger_qpos());
-        let puck = scene.puck_pose();
+        let puck = scene.object_pose();
         qpos.extend(puck.translation.to_array());
         let q = puck.rotation;
         qpos.extend([q.w, q.x, q.y, q.z]);
         Privileged {
             qpos,
-            qvel: scene.puck_velocity().to_array().to_vec(),
+            qvel: scene.object_velocity().to_array().to_vec(),
             goal: self.target.to_array().to_vec(),
         }
     }

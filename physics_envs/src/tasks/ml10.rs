@@ -21,10 +21,11 @@ use serde::Deserialize;
 use crate::assets::{ML1_TASKS, ML10_TASKS, SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
-use crate::robots::fixture::{FixtureSpec, load_fixtures};
-use crate::robots::sawyer::{SawyerModel, SceneParams};
+use crate::robots::fixture::{SceneParts, load_fixtures};
+use crate::robots::sawyer::{ContactSpring, SawyerModel, SceneParams};
 use crate::tasks::ml1::{Ml1Env, Ml1Kind};
 use crate::tasks::ml10_fixture::{FixtureEnv, FixtureKind};
+use crate::tasks::ml10_object::{ObjectEnv, ObjectKind};
 use crate::time_limit::TimeLimit;
 use crate::{
     EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split, Task,
@@ -104,9 +105,9 @@ impl MetaTask {
             MetaTask::WindowOpen => MetaTaskScene::Fixture(FixtureKind::WindowOpen),
             MetaTask::ButtonPressTopdown => MetaTaskScene::Fixture(FixtureKind::ButtonPressTopdown),
             MetaTask::DoorOpen => MetaTaskScene::Fixture(FixtureKind::DoorOpen),
-            MetaTask::PegInsertSide | MetaTask::Sweep | MetaTask::Basketball => {
-                MetaTaskScene::NotBuilt
-            }
+            MetaTask::Sweep => MetaTaskScene::Object(ObjectKind::Sweep),
+            MetaTask::Basketball => MetaTaskScene::Object(ObjectKind::Basketball),
+            MetaTask::PegInsertSide => MetaTaskScene::NotBuilt,
         }
     }
 
@@ -137,6 +138,8 @@ pub enum MetaTaskScene {
     Puck(Ml1Kind),
     /// A scene with an articulated fixture.
     Fixture(FixtureKind),
+    /// A scene with a free object (and a static fixture where the meta-task has one).
+    Object(ObjectKind),
     /// Not yet ported to rapier.
     NotBuilt,
 }
@@ -152,6 +155,8 @@ struct MetaTaskEntry {
     low: Vec<f32>,
     high: Vec<f32>,
     min_xy_distance: Option<f32>,
+    /// The spring of contacts with fixed bodies, where the meta-task needs its own.
+    static_contact: Option<ContactSpring>,
     tasks: Vec<Vec<f32>>,
 }
 
@@ -195,6 +200,8 @@ pub struct MetaTaskTable {
     pub hand_init: [f32; 3],
     /// Meta-World's `max_path_length`.
     pub max_path_length: usize,
+    /// The meta-task's own spring of contacts with fixed bodies.
+    pub static_contact: Option<ContactSpring>,
     /// Held-out task positions within the meta-task.
     pub test: Vec<usize>,
     /// The 50 draws (`_last_rand_vec`).
@@ -272,6 +279,7 @@ fn load_tables() -> Result<(TaskFile, Vec<MetaTaskTable>), ProblemError> {
             class: e.class.clone(),
             hand_init: e.hand_init,
             max_path_length: e.max_path_length,
+            static_contact: e.static_contact,
             test: e.test.clone(),
             draws: e.tasks.clone(),
         });
@@ -296,7 +304,7 @@ pub const SIM_REVISION: u32 = 1;
 pub struct Ml10 {
     spec: ProblemSpec,
     tables: Vec<MetaTaskTable>,
-    fixtures: std::collections::BTreeMap<String, FixtureSpec>,
+    parts: SceneParts,
     /// One Sawyer model per (hand_init, solver) a meta-task needs, by meta-task position.
     models: Vec<Arc<SawyerModel>>,
 }
@@ -305,7 +313,7 @@ impl Ml10 {
     /// Loads the task tables, the fixtures and one Sawyer model per hand start.
     pub fn load() -> Result<Self, ProblemError> {
         let (file, tables) = load_tables()?;
-        let fixtures = load_fixtures()?;
+        let parts = load_fixtures()?;
         let base = SceneParams::load()?;
         crate::tasks::ml1::check_solver_keys(&base)?;
         let mut models: Vec<Arc<SawyerModel>> = Vec::new();
@@ -316,13 +324,16 @@ impl Ml10 {
             let shared = tables
                 .iter()
                 .zip(&models)
-                .find(|(_, m)| *m.params() == params)
+                .find(|(o, m)| *m.params() == params && o.static_contact == t.static_contact)
                 .map(|(_, m)| Arc::clone(m));
-            let model = match shared {
-                Some(m) => m,
-                None => Arc::new(SawyerModel::with_params(params.clone())?),
+            let model = match (shared, t.static_contact) {
+                (Some(m), _) => m,
+                (None, None) => Arc::new(SawyerModel::with_params(params.clone())?),
+                (None, Some(spring)) => {
+                    Arc::new(SawyerModel::with_params(params.clone())?.with_static_contact(spring)?)
+                }
             };
-            settings.push((params, t.max_path_length));
+            settings.push((params, t.max_path_length, t.static_contact));
             models.push(model);
         }
         let mut tasks = Vec::new();
@@ -357,13 +368,13 @@ impl Ml10 {
                 "ml10",
                 SIM_REVISION,
                 SAWYER_URDF.1,
-                &(SAWYER_SCENE.1, &settings, &fixtures),
+                &(SAWYER_SCENE.1, &settings, &parts),
             ),
         };
         Ok(Self {
             spec,
             tables,
-            fixtures,
+            parts,
             models,
         })
     }
@@ -396,19 +407,24 @@ impl Ml10 {
                 Vector::new(v[0], v[1], v[2]),
                 target,
             )),
-            MetaTaskScene::Fixture(f) => {
-                let spec = self
-                    .fixtures
-                    .get(f.fixture())
-                    .ok_or_else(|| ProblemError::Asset {
-                        file: crate::assets::ML10_FIXTURES.0.to_string(),
-                        message: format!("no [fixture.{}] for {}", f.fixture(), kind.id()),
-                    })?;
-                Box::new(FixtureEnv::new(
-                    f,
+            MetaTaskScene::Fixture(f) => Box::new(FixtureEnv::new(
+                f,
+                model,
+                self.part(&self.parts.fixture, "fixture", f.fixture(), kind)?,
+                [v[0], v[1], v[2]],
+                target,
+            )),
+            MetaTaskScene::Object(o) => {
+                let fixture = o
+                    .fixture()
+                    .map(|name| self.part(&self.parts.fixture, "fixture", name, kind))
+                    .transpose()?;
+                Box::new(ObjectEnv::new(
+                    o,
                     model,
-                    spec.clone(),
-                    [v[0], v[1], v[2]],
+                    self.part(&self.parts.object, "object", o.object(), kind)?,
+                    fixture,
+                    v.clone(),
                     target,
                 ))
             }
@@ -428,6 +444,22 @@ impl Ml10 {
             Box::new(TimeLimit::new(env, table.max_path_length + 1))
         } else {
             env
+        })
+    }
+}
+
+impl Ml10 {
+    /// The `[section.name]` entry of the fixtures file that meta-task `kind` needs.
+    fn part<T: Clone>(
+        &self,
+        table: &std::collections::BTreeMap<String, T>,
+        section: &str,
+        name: &str,
+        kind: MetaTask,
+    ) -> Result<T, ProblemError> {
+        table.get(name).cloned().ok_or_else(|| ProblemError::Asset {
+            file: crate::assets::ML10_FIXTURES.0.to_string(),
+            message: format!("no [{section}.{name}], which {} needs", kind.id()),
         })
     }
 }

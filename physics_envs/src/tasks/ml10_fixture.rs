@@ -24,11 +24,8 @@ use crate::env::validate_action;
 use crate::robots::fixture::FixtureSpec;
 use crate::robots::sawyer::{SawyerModel, SawyerScene};
 use crate::tasks::metaworld_reward::{hamacher_product, tolerance, tolerance_gaussian};
-use crate::tasks::ml1::{ACT_DIM, OBS_DIM, Outcome};
+use crate::tasks::ml1::{ACT_DIM, FRAME, OBS_DIM, Outcome, observation};
 use crate::{Env, EnvError, Privileged, Step};
-
-/// One frame of the observation: hand, opening, object position and quaternion, padding.
-const FRAME: usize = 18;
 
 /// A meta-task played on a fixture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -258,13 +255,7 @@ impl FixtureEnv {
     }
 
     fn observe(&mut self) -> Vec<f32> {
-        let current = self.current_frame(self.scene());
-        let mut obs = Vec::with_capacity(OBS_DIM);
-        obs.extend_from_slice(&current);
-        obs.extend_from_slice(&self.frame);
-        obs.extend_from_slice(&[0.0; 3]);
-        self.frame = current;
-        obs
+        observation(self.current_frame(self.scene()), &mut self.frame)
     }
 }
 

@@ -8,3 +8,4 @@ pub mod metaworld_reward;
 pub mod ml1;
 pub mod ml10;
 pub mod ml10_fixture;
+pub mod ml10_object;

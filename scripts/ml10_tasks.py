@@ -49,6 +49,10 @@ STATIC_CONTACT = {
 # the expert never lifts it (0/50 tasks). Measured over the 50 tasks, contacts with fixed bodies
 # at 200 Hz: 48/50, 600 Hz: 50/50, 1000 Hz: 50/50 (median first success 86-87 steps).
 static_contact = { hz = 600.0, damping_ratio = 10.0 }""",
+    "peg-insert-side": """# The 0.1 kg peg sinks 3 mm into the table under the closing fingers at the scene's 60 Hz, which
+# holds the expert in its descent phase (|hand_z - peg_z| stays above 0.025 with the hand on the
+# mocap floor); as for basketball.
+static_contact = { hz = 600.0, damping_ratio = 10.0 }""",
 }
 
 

@@ -1,24 +1,18 @@
-//! Runs Meta-World's scripted experts on every task of each ML10 meta-task ported so far (one
-//! episode per task: no reset noise), the episode ending at the first success as in the
-//! author's protocol, and prints per meta-task the successes, the first-success steps, the
-//! returns and the fixture joint's final coordinate range.
+//! Runs Meta-World's scripted experts on every task of each ML10 meta-task (one episode per
+//! task: no reset noise), the episode ending at the first success as in the author's protocol,
+//! and prints per meta-task the successes, the first-success steps and the returns.
 //!
 //! `cargo run --release -p data_gen --example ml10_experts`
 
 use data_gen::experts::metaworld::{MetaWorldExpert, ScriptedTask};
 use data_gen::policy::Policy;
-use physics_envs::tasks::ml10::{MetaTaskScene, Ml10, TASKS_PER_META_TASK};
+use physics_envs::tasks::ml10::{Ml10, TASKS_PER_META_TASK};
 use physics_envs::{EnvOptions, Problem};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = Ml10::load()?;
     for (m, table) in p.tables().iter().enumerate() {
-        let Some(policy) = ScriptedTask::for_meta_task(table.kind) else {
-            continue;
-        };
-        if table.kind.scene() == MetaTaskScene::NotBuilt {
-            continue;
-        }
+        let policy = ScriptedTask::for_meta_task(table.kind);
         let (mut firsts, mut failed, mut returns) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..TASKS_PER_META_TASK {
             let task = m * TASKS_PER_META_TASK + k;

@@ -1,15 +1,17 @@
-//! Meta-World's scripted experts on the ML10 meta-tasks ported to rapier so far.
+//! Meta-World's scripted experts on the ML10 meta-tasks.
 
 use data_gen::experts::metaworld::{MetaWorldExpert, ScriptedTask};
 use data_gen::policy::Policy;
-use physics_envs::tasks::ml10::{MetaTask, MetaTaskScene, Ml10, TASKS_PER_META_TASK};
+use physics_envs::tasks::ml10::{MetaTask, Ml10, TASKS_PER_META_TASK};
 use physics_envs::{EnvOptions, Problem};
 use rayon::prelude::*;
 
-/// Ported meta-tasks whose experts do not yet succeed on rapier, measured with
+/// Ported meta-tasks whose experts do not yet meet the bar on rapier, measured with
 /// `cargo run --release -p data_gen --example ml10_experts`: sweep 17/50 (the released block
-/// lands short of the goal); its calibration is open (docs/environments/ml10.md).
-const UNCALIBRATED: [MetaTask; 1] = [MetaTask::Sweep];
+/// lands short of the goal), peg-insert-side 36/50 (the hand rests on the mocap floor 5 mm
+/// higher than MuJoCo's sagging weld holds it, which stalls the policy's descent test); their
+/// calibration is open (docs/environments/ml10.md).
+const UNCALIBRATED: [MetaTask; 2] = [MetaTask::Sweep, MetaTask::PegInsertSide];
 
 /// The first success step of task `k` of meta-task position `m` (the episode ends there), and
 /// whether the goal slot stayed zero.
@@ -49,10 +51,10 @@ fn first_success(p: &Ml10, m: usize, policy: ScriptedTask, k: usize) -> (Option<
 fn ported_meta_task_experts_succeed() {
     let p = Ml10::load().unwrap();
     for (m, table) in p.tables().iter().enumerate() {
-        if table.kind.scene() == MetaTaskScene::NotBuilt || UNCALIBRATED.contains(&table.kind) {
+        if UNCALIBRATED.contains(&table.kind) {
             continue;
         }
-        let policy = ScriptedTask::for_meta_task(table.kind).unwrap();
+        let policy = ScriptedTask::for_meta_task(table.kind);
         let results: Vec<(usize, Option<usize>, bool)> = (0..TASKS_PER_META_TASK)
             .into_par_iter()
             .map(|k| {

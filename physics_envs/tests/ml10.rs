@@ -138,4 +138,19 @@ fn free_objects_start_where_meta_world_v2_puts_them() {
         (hand[0] - 0.0).abs() > 0.1 || (hand[1] - 0.6).abs() > 0.1,
         "the v2 reset kicks the arm: hand {hand:?}"
     );
+
+    // The peg's grasp point, 3 cm along and 1 cm above its centre, settles 5 mm onto the table;
+    // the peg never turns (its quaternion stays (0, 0, 0, 1), scipy's order).
+    let peg = position(MetaTask::PegInsertSide) + 7;
+    let draw = p.tables()[6].draws[7].clone();
+    let mut env = p.make_env(peg, EnvOptions::default()).unwrap();
+    let obs = env.reset(0);
+    assert!((obs[4] - (draw[0] + 0.03)).abs() < 1e-4 && (obs[5] - draw[1]).abs() < 1e-4);
+    assert!((obs[6] - 0.03).abs() < 1e-4, "{:?}", &obs[4..7]);
+    let mut last = obs;
+    for _ in 0..30 {
+        last = env.step(&[0.0, 0.0, 0.0, -1.0]).unwrap().obs;
+    }
+    assert!((last[6] - 0.025).abs() < 1e-3, "{:?}", &last[4..7]);
+    assert_eq!(last[7..11], [0.0, 0.0, 0.0, 1.0]);
 }

@@ -1,7 +1,7 @@
 //! Meta-World's scripted policies for reach, push, pick-place and the ML10 fixture tasks.
 //!
 //! Source: Meta-World v2 `metaworld/policies/sawyer_{reach,push,pick_place,drawer_close,
-//! window_open,button_press_topdown,door_open,sweep,basketball}_v2_policy.py`. Each policy picks a target point from the hand and object
+//! window_open,button_press_topdown,door_open,sweep,basketball,peg_insertion_side}_v2_policy.py`. Each policy picks a target point from the hand and object
 //! positions in the observation, moves the hand towards it with a proportional gain (the env
 //! clips the action to [−1, 1]) and sets the grip. The goal is hidden in ML1 observations
 //! (`obs[36:39]` = 0), so the policies read it from the privileged state, as the issue demands
@@ -33,22 +33,24 @@ pub enum ScriptedTask {
     Sweep,
     /// `SawyerBasketballV2Policy`: grasp the ball, lift it, carry it over the hoop.
     Basketball,
+    /// `SawyerPegInsertionSideV2Policy`: grasp the peg, line it up with the hole, push it in.
+    PegInsertSide,
 }
 
 impl ScriptedTask {
-    /// The policy of an ML10 meta-task, where it is ported.
-    pub fn for_meta_task(meta: MetaTask) -> Option<Self> {
+    /// The policy of an ML10 meta-task.
+    pub fn for_meta_task(meta: MetaTask) -> Self {
         match meta {
-            MetaTask::Reach => Some(ScriptedTask::Reach),
-            MetaTask::Push => Some(ScriptedTask::Push),
-            MetaTask::PickPlace => Some(ScriptedTask::PickPlace),
-            MetaTask::DrawerClose => Some(ScriptedTask::DrawerClose),
-            MetaTask::WindowOpen => Some(ScriptedTask::WindowOpen),
-            MetaTask::ButtonPressTopdown => Some(ScriptedTask::ButtonPressTopdown),
-            MetaTask::DoorOpen => Some(ScriptedTask::DoorOpen),
-            MetaTask::Sweep => Some(ScriptedTask::Sweep),
-            MetaTask::Basketball => Some(ScriptedTask::Basketball),
-            MetaTask::PegInsertSide => None,
+            MetaTask::Reach => ScriptedTask::Reach,
+            MetaTask::Push => ScriptedTask::Push,
+            MetaTask::PickPlace => ScriptedTask::PickPlace,
+            MetaTask::DoorOpen => ScriptedTask::DoorOpen,
+            MetaTask::DrawerClose => ScriptedTask::DrawerClose,
+            MetaTask::ButtonPressTopdown => ScriptedTask::ButtonPressTopdown,
+            MetaTask::PegInsertSide => ScriptedTask::PegInsertSide,
+            MetaTask::WindowOpen => ScriptedTask::WindowOpen,
+            MetaTask::Sweep => ScriptedTask::Sweep,
+            MetaTask::Basketball => ScriptedTask::Basketball,
         }
     }
 }
@@ -205,6 +207,23 @@ impl MetaWorldExpert {
                     [goal[0], 0.875, 0.35]
                 };
                 let grip = if far(hand, puck, 0.15) { -1.0 } else { 0.6 };
+                (target, FIXTURE_GAIN, grip)
+            }
+            ScriptedTask::PegInsertSide => {
+                let peg = puck;
+                let hole = [-0.35, goal[1], 0.16];
+                let xy = ((hand[0] - peg[0]).powi(2) + (hand[1] - peg[1]).powi(2)).sqrt();
+                let yz = ((peg[1] - hole[1]).powi(2) + (peg[2] - hole[2]).powi(2)).sqrt();
+                let target = if xy > 0.04 {
+                    [peg[0], peg[1], peg[2] + 0.3]
+                } else if (hand[2] - peg[2]).abs() > 0.025 {
+                    peg
+                } else if yz > 0.03 {
+                    [hole[0] + 0.4, hole[1], hole[2]]
+                } else {
+                    hole
+                };
+                let grip = if far(hand, peg, 0.15) { -1.0 } else { 0.6 };
                 (target, FIXTURE_GAIN, grip)
             }
         }

@@ -27,12 +27,14 @@ use crate::assets::{ML10_FIXTURES, parse_toml};
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ColliderSpec {
-    /// An axis-aligned box.
+    /// A box, axis-aligned unless `quat` turns it.
     Box {
         /// Centre.
         center: [f32; 3],
         /// Half extents.
         half_extents: [f32; 3],
+        /// Orientation (w, x, y, z) in the body frame.
+        quat: Option<[f32; 4]>,
     },
     /// A round cylinder along `axis`.
     Cylinder {
@@ -73,7 +75,11 @@ impl ColliderSpec {
             ColliderSpec::Box {
                 center,
                 half_extents: [x, y, z],
-            } => ColliderBuilder::cuboid(x, y, z).translation(vec3(center)),
+                quat: q,
+            } => ColliderBuilder::cuboid(x, y, z).position(Pose::from_parts(
+                vec3(center),
+                q.map_or(Rotation::IDENTITY, quat),
+            )),
             ColliderSpec::Cylinder {
                 center,
                 axis,
@@ -198,6 +204,9 @@ pub struct FixtureSpec {
     pub part: Vec<PartSpec>,
     /// The moving link (none for a static fixture such as the basketball hoop).
     pub link: Option<LinkSpec>,
+    /// Named points of the housing, in the anchor frame.
+    #[serde(default)]
+    pub sites: BTreeMap<String, [f32; 3]>,
 }
 
 /// A free object (MuJoCo `freejoint` body) of an ML10 scene: the sweep block, the basketball.
@@ -214,6 +223,12 @@ pub struct ObjectSpec {
     pub friction: f32,
     /// Collision geoms in the body frame.
     pub colliders: Vec<ColliderSpec>,
+    /// Freeze the rotation (MuJoCo bodies with a principal inertia of 1e5).
+    #[serde(default)]
+    pub lock_rotations: bool,
+    /// Named points in the body frame.
+    #[serde(default)]
+    pub sites: BTreeMap<String, [f32; 3]>,
 }
 
 /// The file: fixtures and free objects by name.
@@ -434,6 +449,16 @@ impl BuiltFixture {
         rb.set_position(pose, true);
         rb.set_linvel(Vector::ZERO, true);
         rb.set_angvel(Vector::ZERO, true);
+    }
+
+    /// A site of the housing, in world coordinates.
+    pub fn housing_site(&self, name: &str) -> Vector {
+        let p = self
+            .spec
+            .sites
+            .get(name)
+            .unwrap_or_else(|| panic!("fixture housing has no site '{name}'"));
+        self.anchor * vec3(*p)
     }
 
     /// A site of the link, in world coordinates.

@@ -658,8 +658,14 @@ fn insert_object(
     spec: &ObjectSpec,
     position: [f32; 3],
 ) -> RigidBodyHandle {
+    let builder = RigidBodyBuilder::dynamic();
+    let builder = if spec.lock_rotations {
+        builder.lock_rotations()
+    } else {
+        builder
+    };
     let body = world.bodies.insert(
-        RigidBodyBuilder::dynamic()
+        builder
             .translation(vec3(position))
             .can_sleep(false)
             .additional_mass_properties(MassProperties::new(
@@ -911,6 +917,20 @@ impl SawyerScene {
     /// A site of the fixture's link, in world coordinates.
     pub fn fixture_site(&self, name: &str) -> Vector {
         self.fixture().site(&self.world, name)
+    }
+
+    /// A site of the fixture's housing, in world coordinates.
+    pub fn fixture_housing_site(&self, name: &str) -> Vector {
+        self.fixture().housing_site(name)
+    }
+
+    /// A site of the free object, in world coordinates.
+    pub fn object_site(&self, spec: &ObjectSpec, name: &str) -> Vector {
+        let p = spec
+            .sites
+            .get(name)
+            .unwrap_or_else(|| panic!("object has no site '{name}'"));
+        self.object_pose() * vec3(*p)
     }
 
     /// A frame of the fixture's link, in world coordinates.

@@ -41,6 +41,18 @@ pub fn tolerance_gaussian(x: f32, lo: f32, hi: f32, margin: f32) -> f32 {
     (-0.5 * (GAUSSIAN_SCALE * d).powi(2)).exp()
 }
 
+/// `rect_prism_tolerance(curr, zero, one)`: 1 outside the axis-aligned box spanned by the
+/// corners `zero` and `one`; inside, the product over the axes of (curr − zero)/(one − zero),
+/// 0 at the `zero` corner.
+pub fn rect_prism_tolerance(curr: Vector, zero: Vector, one: Vector) -> f32 {
+    let (c, z, o) = (curr.to_array(), zero.to_array(), one.to_array());
+    let inside = (0..3).all(|k| (z[k].min(o[k])..=z[k].max(o[k])).contains(&c[k]));
+    if !inside {
+        return 1.0;
+    }
+    (0..3).map(|k| (c[k] - z[k]) / (o[k] - z[k])).product()
+}
+
 /// The Hamacher t-norm a·b / (a + b − a·b), 0 when both are 0.
 pub fn hamacher_product(a: f32, b: f32) -> f32 {
     let denominator = a + b - a * b;
@@ -176,6 +188,18 @@ mod tests {
         assert_eq!(tolerance_gaussian(0.004, 0.0, 0.005, 0.1), 1.0);
         assert!((tolerance_gaussian(0.105, 0.0, 0.005, 0.1) - 0.1).abs() < 1e-5);
         assert_eq!(tolerance_gaussian(0.3, 0.0, 0.05, 0.0), 0.0);
+    }
+
+    #[test]
+    fn rect_prism_tolerance_is_one_outside_and_grows_from_the_zero_corner() {
+        let (zero, one) = (Vector::new(0.1, -0.1, 0.0), Vector::new(-0.1, 0.1, 0.2));
+        assert_eq!(
+            rect_prism_tolerance(Vector::new(0.2, 0.0, 0.1), zero, one),
+            1.0
+        );
+        assert_eq!(rect_prism_tolerance(zero, zero, one), 0.0);
+        let mid = rect_prism_tolerance(Vector::new(0.0, 0.0, 0.1), zero, one);
+        assert!((mid - 0.125).abs() < 1e-6, "{mid}");
     }
 
     #[test]

@@ -396,6 +396,64 @@ pub(crate) fn observation(current: [f32; FRAME], previous: &mut [f32; FRAME]) ->
     obs
 }
 
+/// What the Meta-World environments (ML1's and ML10's) share: a Sawyer scene moved by the
+/// mocap and the gripper, the observation, and the v2 reward of the state a step reaches.
+pub(crate) trait SawyerTask {
+    /// The running scene, if reset.
+    fn running(&mut self) -> Option<&mut SawyerScene>;
+    /// The observation of the current state (the previous frame advances).
+    fn observe(&mut self) -> Vec<f32>;
+    /// The reward and success of the current state after `action`.
+    fn evaluate(&self, action: &[f32]) -> Outcome;
+}
+
+/// Meta-World's `step`: the mocap moves by `action[..3]`, the gripper tracks `action[3]`, then
+/// the observation and the reward; a physics fault scores nothing and is reported.
+pub(crate) fn sawyer_step(env: &mut impl SawyerTask, action: &[f32]) -> Result<Step, EnvError> {
+    validate_action(action, ACT_DIM)?;
+    let scene = env.running().ok_or(EnvError::NotRunning)?;
+    scene.move_mocap([action[0], action[1], action[2]]);
+    let fault = scene.step(action[3]).err();
+    let obs = env.observe();
+    let outcome = match fault {
+        Some(_) => Outcome {
+            reward: 0.0,
+            success: false,
+        },
+        None => env.evaluate(action),
+    };
+    Ok(Step {
+        obs,
+        reward: outcome.reward,
+        terminated: false,
+        truncated: false,
+        success: outcome.success,
+        fault,
+    })
+}
+
+/// The arm angles and finger slides (MuJoCo's qpos order).
+pub(crate) fn arm_qpos(scene: &SawyerScene) -> Vec<f32> {
+    let mut qpos = scene.arm_qpos().to_vec();
+    qpos.extend(scene.finger_qpos());
+    qpos
+}
+
+/// The privileged state of a scene with a free object: arm, fingers, the object's position
+/// and quaternion (w, x, y, z); its velocity; the goal.
+pub(crate) fn object_privileged(scene: &SawyerScene, goal: Vector) -> Privileged {
+    let mut qpos = arm_qpos(scene);
+    let pose = scene.object_pose();
+    qpos.extend(pose.translation.to_array());
+    let q = pose.rotation;
+    qpos.extend([q.w, q.x, q.y, q.z]);
+    Privileged {
+        qpos,
+        qvel: scene.object_velocity().to_array().to_vec(),
+        goal: goal.to_array().to_vec(),
+    }
+}
+
 /// An ML1 environment for one task.
 pub struct Ml1Env {
     kind: Ml1Kind,
@@ -463,12 +521,8 @@ impl Ml1Env {
         f
     }
 
-    fn observe(&mut self) -> Vec<f32> {
-        observation(Self::current_frame(self.scene()), &mut self.frame)
-    }
-
     /// The v2 reward and success of the state the scene is in after action `action`.
-    fn evaluate(&self, action: &[f32]) -> Outcome {
+    fn v2_outcome(&self, action: &[f32]) -> Outcome {
         let scene = self.scene();
         let tcp_init = self.tcp_init.expect("reset before evaluating");
         // Meta-World's `init_left_pad` / `init_right_pad` are views of MuJoCo's live body
@@ -492,6 +546,20 @@ impl Ml1Env {
     }
 }
 
+impl SawyerTask for Ml1Env {
+    fn running(&mut self) -> Option<&mut SawyerScene> {
+        self.scene.as_mut()
+    }
+
+    fn observe(&mut self) -> Vec<f32> {
+        observation(Self::current_frame(self.scene()), &mut self.frame)
+    }
+
+    fn evaluate(&self, action: &[f32]) -> Outcome {
+        self.v2_outcome(action)
+    }
+}
+
 impl Env for Ml1Env {
     fn obs_dim(&self) -> usize {
         OBS_DIM
@@ -512,41 +580,11 @@ impl Env for Ml1Env {
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
-        validate_action(action, ACT_DIM)?;
-        let scene = self.scene.as_mut().ok_or(EnvError::NotRunning)?;
-        scene.move_mocap([action[0], action[1], action[2]]);
-        let fault = scene.step(action[3]).err();
-        let obs = self.observe();
-        let outcome = match fault {
-            Some(_) => Outcome {
-                reward: 0.0,
-                success: false,
-            },
-            None => self.evaluate(action),
-        };
-        Ok(Step {
-            obs,
-            reward: outcome.reward,
-            terminated: false,
-            truncated: false,
-            success: outcome.success,
-            fault,
-        })
+        sawyer_step(self, action)
     }
 
     fn privileged(&self) -> Privileged {
-        let scene = self.scene();
-        let mut qpos = scene.arm_qpos().to_vec();
-        qpos.extend(scene.finger_qpos());
-        let puck = scene.object_pose();
-        qpos.extend(puck.translation.to_array());
-        let q = puck.rotation;
-        qpos.extend([q.w, q.x, q.y, q.z]);
-        Privileged {
-            qpos,
-            qvel: scene.object_velocity().to_array().to_vec(),
-            goal: self.target.to_array().to_vec(),
-        }
+        object_privileged(self.scene(), self.target)
     }
 }
 

@@ -107,7 +107,7 @@ impl MetaTask {
             MetaTask::DoorOpen => MetaTaskScene::Fixture(FixtureKind::DoorOpen),
             MetaTask::Sweep => MetaTaskScene::Object(ObjectKind::Sweep),
             MetaTask::Basketball => MetaTaskScene::Object(ObjectKind::Basketball),
-            MetaTask::PegInsertSide => MetaTaskScene::NotBuilt,
+            MetaTask::PegInsertSide => MetaTaskScene::Object(ObjectKind::PegInsertSide),
         }
     }
 
@@ -140,8 +140,6 @@ pub enum MetaTaskScene {
     Fixture(FixtureKind),
     /// A scene with a free object (and a static fixture where the meta-task has one).
     Object(ObjectKind),
-    /// Not yet ported to rapier.
-    NotBuilt,
 }
 
 #[derive(Debug, Deserialize)]
@@ -427,17 +425,6 @@ impl Ml10 {
                     v.clone(),
                     target,
                 ))
-            }
-            MetaTaskScene::NotBuilt => {
-                return Err(ProblemError::NotImplemented {
-                    id: format!("ml10 meta-task {}", kind.id()),
-                    implemented: MetaTask::ALL
-                        .iter()
-                        .filter(|m| m.scene() != MetaTaskScene::NotBuilt)
-                        .map(|m| m.id())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                });
             }
         };
         Ok(if table.max_path_length + 1 < self.spec.episode_len {

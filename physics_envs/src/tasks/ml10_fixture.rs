@@ -20,11 +20,12 @@ use std::sync::Arc;
 
 use rapier3d::prelude::Vector;
 
-use crate::env::validate_action;
 use crate::robots::fixture::FixtureSpec;
 use crate::robots::sawyer::{SawyerModel, SawyerScene};
 use crate::tasks::metaworld_reward::{hamacher_product, tolerance, tolerance_gaussian};
-use crate::tasks::ml1::{ACT_DIM, FRAME, OBS_DIM, Outcome, observation};
+use crate::tasks::ml1::{
+    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, arm_qpos, observation, sawyer_step,
+};
 use crate::{Env, EnvError, Privileged, Step};
 
 /// A meta-task played on a fixture.
@@ -253,9 +254,33 @@ impl FixtureEnv {
         f[7..11].copy_from_slice(&self.kind.quaternion(scene));
         f
     }
+}
+
+impl SawyerTask for FixtureEnv {
+    fn running(&mut self) -> Option<&mut SawyerScene> {
+        self.scene.as_mut()
+    }
 
     fn observe(&mut self) -> Vec<f32> {
         observation(self.current_frame(self.scene()), &mut self.frame)
+    }
+
+    fn evaluate(&self, action: &[f32]) -> Outcome {
+        let scene = self.scene();
+        let (obj_init, tcp_init, press_depth) = self.init.expect("reset before stepping");
+        self.kind.evaluate(&FixtureState {
+            obj: self.kind.object(scene),
+            obj_init,
+            tcp: scene.tcp_center(),
+            tcp_init,
+            target: self.target,
+            anchor: Vector::from_array(self.anchor),
+            grip: action[3],
+            hand: scene.hand_position(),
+            opening: scene.gripper_opening(),
+            q: scene.fixture_q(),
+            press_depth,
+        })
     }
 }
 
@@ -283,48 +308,12 @@ impl Env for FixtureEnv {
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
-        validate_action(action, ACT_DIM)?;
-        let scene = self.scene.as_mut().ok_or(EnvError::NotRunning)?;
-        scene.move_mocap([action[0], action[1], action[2]]);
-        let fault = scene.step(action[3]).err();
-        let obs = self.observe();
-        let outcome = match fault {
-            Some(_) => Outcome {
-                reward: 0.0,
-                success: false,
-            },
-            None => {
-                let scene = self.scene();
-                let (obj_init, tcp_init, press_depth) = self.init.expect("reset before stepping");
-                self.kind.evaluate(&FixtureState {
-                    obj: self.kind.object(scene),
-                    obj_init,
-                    tcp: scene.tcp_center(),
-                    tcp_init,
-                    target: self.target,
-                    anchor: Vector::from_array(self.anchor),
-                    grip: action[3],
-                    hand: scene.hand_position(),
-                    opening: scene.gripper_opening(),
-                    q: scene.fixture_q(),
-                    press_depth,
-                })
-            }
-        };
-        Ok(Step {
-            obs,
-            reward: outcome.reward,
-            terminated: false,
-            truncated: false,
-            success: outcome.success,
-            fault,
-        })
+        sawyer_step(self, action)
     }
 
     fn privileged(&self) -> Privileged {
         let scene = self.scene();
-        let mut qpos = scene.arm_qpos().to_vec();
-        qpos.extend(scene.finger_qpos());
+        let mut qpos = arm_qpos(scene);
         qpos.push(scene.fixture_q());
         Privileged {
             qpos,

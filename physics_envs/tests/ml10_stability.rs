@@ -1,0 +1,73 @@
+//! ML10's scenes under random arm motion: uniform random actions never fault, the fixture
+//! joints stay near their effective limits, and the objects stay on the table.
+
+use physics_envs::robots::fixture::load_fixtures;
+use physics_envs::tasks::ml10::{MetaTask, MetaTaskScene, Ml10, TASKS_PER_META_TASK};
+use physics_envs::{EnvOptions, EpisodeEnd, Problem};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Environment steps per meta-task (10 time-limited episodes of 501 steps).
+const STEPS: usize = 5010;
+
+/// How far past its limit a joint may be pushed (m or rad). rapier's joint limits give way
+/// under the arm, whose weld is a hard constraint, as MuJoCo's soft limits do under its experts;
+/// measured here over these 5 010 random steps: door 0.056 rad past its closed stop, drawer
+/// 16 mm past its end, the others none. The bound catches a link that escapes its joint.
+const LIMIT_SLACK: f32 = 0.1;
+
+#[test]
+fn random_motion_never_faults_and_keeps_fixtures_in_range() {
+    let p = Ml10::load().unwrap();
+    let parts = load_fixtures().unwrap();
+    MetaTask::ALL.par_iter().enumerate().for_each(|(m, kind)| {
+        let task = m * TASKS_PER_META_TASK + 11;
+        let options = EnvOptions::default().episode_end(EpisodeEnd::TimeLimit);
+        let mut env = p.make_env(task, options).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(m as u64);
+        let limits = match kind.scene() {
+            MetaTaskScene::Fixture(f) => {
+                let link = parts.fixture[f.fixture()].link.as_ref().unwrap();
+                Some(link.joint.limits())
+            }
+            _ => None,
+        };
+        env.reset(0);
+        let mut worst = 0.0_f32;
+        for t in 0..STEPS {
+            let action: Vec<f32> = (0..4).map(|_| rng.random_range(-1.0..=1.0)).collect();
+            let step = env.step(&action).unwrap();
+            assert!(
+                step.fault.is_none(),
+                "{} step {t}: {:?}",
+                kind.id(),
+                step.fault
+            );
+            assert!(
+                step.obs.iter().all(|x| x.is_finite()),
+                "{} step {t}",
+                kind.id()
+            );
+            if let Some([lo, hi]) = limits {
+                let q = *env.privileged().qpos.last().unwrap();
+                worst = worst.max(lo - q).max(q - hi);
+            }
+            // Free objects and handles stay above the floor and inside the table's reach.
+            let obj = &step.obs[4..7];
+            assert!(
+                obj[2] > -0.05 && obj[0].abs() < 1.0,
+                "{} step {t}: object {obj:?}",
+                kind.id()
+            );
+            if step.done() {
+                env.reset(0);
+            }
+        }
+        assert!(
+            worst <= LIMIT_SLACK,
+            "{}: a joint went {worst} past its limit",
+            kind.id()
+        );
+    });
+}

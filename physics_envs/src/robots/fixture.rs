@@ -349,25 +349,21 @@ impl FixtureSpec {
         }
         let j = &l.joint;
         let axis = vec3(j.axis).normalize();
-        let (stiffness, damping) = (j.stiffness, j.damping);
-        let joint: GenericJoint = match j.kind {
-            JointKind::Slide => PrismaticJointBuilder::new(axis)
-                .local_anchor1(vec3(l.pos))
-                .local_anchor2(Vector::ZERO)
-                .limits(j.limits())
-                .motor_model(MotorModel::ForceBased)
-                .motor_position(j.springref, stiffness, damping)
-                .contacts_enabled(true)
-                .into(),
-            JointKind::Hinge => RevoluteJointBuilder::new(axis)
-                .local_anchor1(vec3(l.pos))
-                .local_anchor2(Vector::ZERO)
-                .limits(j.limits())
-                .motor_model(MotorModel::ForceBased)
-                .motor_position(j.springref, stiffness, damping)
-                .contacts_enabled(true)
-                .into(),
+        // What rapier's prismatic and revolute builders set up, on their one free axis.
+        let (locked, free) = match j.kind {
+            JointKind::Slide => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+            JointKind::Hinge => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
         };
+        let joint = GenericJointBuilder::new(locked)
+            .local_axis1(axis)
+            .local_axis2(axis)
+            .local_anchor1(vec3(l.pos))
+            .local_anchor2(Vector::ZERO)
+            .limits(free, j.limits())
+            .motor_model(free, MotorModel::ForceBased)
+            .motor_position(free, j.springref, j.stiffness, j.damping)
+            .contacts_enabled(true)
+            .build();
         world.impulse_joints.insert(housing, link, joint, true);
         link
     }

@@ -294,6 +294,16 @@ impl SawyerModel {
     /// The arm of URDF text `xml` (errors name `assets/sawyer/sawyer.urdf`) in the scene of
     /// `params`.
     pub fn from_urdf(xml: &str, params: SceneParams) -> Result<Self, ProblemError> {
+        Self::build_model(xml, params, None)
+    }
+
+    /// The parsed arm in the scene of `params`, with its own fixed-body contact spring if
+    /// given, and the home state computed once with it.
+    fn build_model(
+        xml: &str,
+        params: SceneParams,
+        static_contact: Option<ContactSpring>,
+    ) -> Result<Self, ProblemError> {
         let (mut robot, urdf) = load_urdf(xml, &params).map_err(|message| ProblemError::Asset {
             file: SAWYER_URDF.0.to_string(),
             message,
@@ -342,19 +352,21 @@ impl SawyerModel {
                 velocities: Vec::new(),
                 mocap: [0.0; 3],
             },
-            static_contact: None,
+            static_contact,
         };
         model.home = model.run_hand_reset()?;
         Ok(model)
     }
 
-    /// This model with `spring` for every contact with a fixed body. rapier's contact springs
-    /// act on accelerations, so a light object squeezed against the table gives way more than
-    /// a heavy one: the basketball sinks into it under the fingers at the scene's 60 Hz.
-    pub fn with_static_contact(mut self, spring: ContactSpring) -> Result<Self, ProblemError> {
-        self.static_contact = Some(spring);
-        self.home = self.run_hand_reset()?;
-        Ok(self)
+    /// The embedded URDF with `params` and `spring` for every contact with a fixed body.
+    /// rapier's contact springs act on accelerations, so a light object squeezed against the
+    /// table gives way more than a heavy one: the basketball sinks into it under the fingers at
+    /// the scene's 60 Hz.
+    pub fn with_static_contact(
+        params: SceneParams,
+        spring: ContactSpring,
+    ) -> Result<Self, ProblemError> {
+        Self::build_model(SAWYER_URDF.1, params, Some(spring))
     }
 
     /// The scene parameters.
@@ -392,9 +404,7 @@ impl SawyerModel {
 
     /// A scene at the home state with the puck at `puck` (at rest, upright).
     pub fn build(&self, puck: [f32; 3]) -> SawyerScene {
-        let mut scene = self.build_nominal();
-        scene.set_coords(&self.home.coords, &self.home.velocities);
-        scene.set_mocap(self.home.mocap);
+        let mut scene = self.at_home(self.build_nominal());
         scene.place_object(puck);
         scene
     }
@@ -619,16 +629,8 @@ impl SawyerModel {
     fn insert_puck(&self, world: &mut PhysicsWorld) -> RigidBodyHandle {
         let p = &self.params;
         let pk = &p.puck;
-        let puck = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(vec3(pk.position))
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(
-                    Vector::ZERO,
-                    pk.mass,
-                    vec3(pk.diag_inertia),
-                )),
-        );
+        let mass = MassProperties::new(Vector::ZERO, pk.mass, vec3(pk.diag_inertia));
+        let puck = insert_free_body(world, RigidBodyBuilder::dynamic(), pk.position, mass);
         world.colliders.insert_with_parent(
             puck_collider(pk)
                 .density(0.0)
@@ -652,6 +654,22 @@ enum SceneObject<'a> {
     None,
 }
 
+/// A dynamic body at `position` that never sleeps, its mass given by `mass` alone (its
+/// colliders carry none, as MuJoCo's explicit inertials).
+fn insert_free_body(
+    world: &mut PhysicsWorld,
+    builder: RigidBodyBuilder,
+    position: [f32; 3],
+    mass: MassProperties,
+) -> RigidBodyHandle {
+    world.bodies.insert(
+        builder
+            .translation(vec3(position))
+            .can_sleep(false)
+            .additional_mass_properties(mass),
+    )
+}
+
 /// A free object at `position`, upright and at rest; it collides with everything.
 fn insert_object(
     world: &mut PhysicsWorld,
@@ -664,16 +682,8 @@ fn insert_object(
     } else {
         builder
     };
-    let body = world.bodies.insert(
-        builder
-            .translation(vec3(position))
-            .can_sleep(false)
-            .additional_mass_properties(MassProperties::new(
-                vec3(spec.com),
-                spec.mass,
-                vec3(spec.diag_inertia),
-            )),
-    );
+    let mass = MassProperties::new(vec3(spec.com), spec.mass, vec3(spec.diag_inertia));
+    let body = insert_free_body(world, builder, position, mass);
     for c in &spec.colliders {
         world.colliders.insert_with_parent(
             c.builder()

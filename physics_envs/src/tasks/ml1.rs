@@ -197,8 +197,23 @@ struct TaskFile {
     task: Vec<TaskEntry>,
 }
 
-/// Rounding slack of the 4-decimal task table when checking the ranges.
-const RANGE_SLACK: f32 = 1e-4;
+/// Rounding slack of the 4-decimal task tables when checking them.
+pub(crate) const RANGE_SLACK: f32 = 1e-4;
+
+/// ML1's 50 draws (object ‖ goal), as `assets/ml1/tasks.toml` stores them: ML10's reach
+/// meta-task draws the same stream.
+pub(crate) fn task_draws() -> Result<Vec<[f32; 6]>, ProblemError> {
+    let file: TaskFile = parse_toml(ML1_TASKS)?;
+    Ok(file
+        .task
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.object;
+            let [d, e, f] = t.goal;
+            [a, b, c, d, e, f]
+        })
+        .collect())
+}
 
 fn within(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> bool {
     (0..3).all(|k| p[k] >= lo[k] - RANGE_SLACK && p[k] <= hi[k] + RANGE_SLACK)
@@ -520,9 +535,19 @@ impl Ml1Env {
         f[7..11].copy_from_slice(&[q.x, q.y, q.z, q.w]);
         f
     }
+}
+
+impl SawyerTask for Ml1Env {
+    fn running(&mut self) -> Option<&mut SawyerScene> {
+        self.scene.as_mut()
+    }
+
+    fn observe(&mut self) -> Vec<f32> {
+        observation(Self::current_frame(self.scene()), &mut self.frame)
+    }
 
     /// The v2 reward and success of the state the scene is in after action `action`.
-    fn v2_outcome(&self, action: &[f32]) -> Outcome {
+    fn evaluate(&self, action: &[f32]) -> Outcome {
         let scene = self.scene();
         let tcp_init = self.tcp_init.expect("reset before evaluating");
         // Meta-World's `init_left_pad` / `init_right_pad` are views of MuJoCo's live body
@@ -543,20 +568,6 @@ impl Ml1Env {
             target: self.target,
             hand_init: Vector::from_array(self.model.params().mocap.hand_init),
         })
-    }
-}
-
-impl SawyerTask for Ml1Env {
-    fn running(&mut self) -> Option<&mut SawyerScene> {
-        self.scene.as_mut()
-    }
-
-    fn observe(&mut self) -> Vec<f32> {
-        observation(Self::current_frame(self.scene()), &mut self.frame)
-    }
-
-    fn evaluate(&self, action: &[f32]) -> Outcome {
-        self.v2_outcome(action)
     }
 }
 

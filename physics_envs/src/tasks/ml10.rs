@@ -23,7 +23,7 @@ use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::fixture::{SceneParts, load_fixtures};
 use crate::robots::sawyer::{ContactSpring, SawyerModel, SceneParams};
-use crate::tasks::ml1::{Ml1Env, Ml1Kind};
+use crate::tasks::ml1::{Ml1Env, Ml1Kind, RANGE_SLACK, task_draws};
 use crate::tasks::ml10_fixture::{FixtureEnv, FixtureKind};
 use crate::tasks::ml10_object::{ObjectEnv, ObjectKind};
 use crate::time_limit::TimeLimit;
@@ -172,21 +172,6 @@ struct TaskFile {
     meta_task: Vec<MetaTaskEntry>,
 }
 
-/// The ML1 table's reach rows (ML10's reach draws are the same stream).
-#[derive(Debug, Deserialize)]
-struct Ml1Table {
-    task: Vec<Ml1Row>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Ml1Row {
-    object: [f32; 3],
-    goal: [f32; 3],
-}
-
-/// Rounding slack of the 4-decimal tables.
-const SLACK: f32 = 1e-4;
-
 /// One meta-task as loaded: its draws, split and scene settings.
 #[derive(Debug, Clone)]
 pub struct MetaTaskTable {
@@ -231,12 +216,12 @@ fn check_entry(kind: MetaTask, e: &MetaTaskEntry) -> Result<(), String> {
                 e.low.len()
             ));
         }
-        if (0..v.len()).any(|k| v[k] < e.low[k] - SLACK || v[k] > e.high[k] + SLACK) {
+        if (0..v.len()).any(|k| v[k] < e.low[k] - RANGE_SLACK || v[k] > e.high[k] + RANGE_SLACK) {
             return Err(format!("task {i} = {v:?} lies outside low/high"));
         }
         if let Some(d) = e.min_xy_distance {
             let xy = ((v[0] - v[3]).powi(2) + (v[1] - v[4]).powi(2)).sqrt();
-            if xy < d - SLACK {
+            if xy < d - RANGE_SLACK {
                 return Err(format!(
                     "task {i}: xy distance {xy:.4} < min_xy_distance {d}"
                 ));
@@ -282,10 +267,8 @@ fn load_tables() -> Result<(TaskFile, Vec<MetaTaskTable>), ProblemError> {
             draws: e.tasks.clone(),
         });
     }
-    let ml1: Ml1Table = parse_toml(ML1_TASKS)?;
-    for (i, (row, v)) in ml1.task.iter().zip(&tables[0].draws).enumerate() {
-        let expected = row.object.iter().chain(&row.goal);
-        if expected.zip(v).any(|(a, b)| (a - b).abs() > SLACK) {
+    for (i, (row, v)) in task_draws()?.iter().zip(&tables[0].draws).enumerate() {
+        if row.iter().zip(v).any(|(a, b)| (a - b).abs() > RANGE_SLACK) {
             return Err(bad(format!(
                 "reach task {i} = {v:?} differs from {}'s task {i}: both are ML1(reach-v2, seed = 1)'s stream",
                 ML1_TASKS.0
@@ -328,7 +311,7 @@ impl Ml10 {
                 (Some(m), _) => m,
                 (None, None) => Arc::new(SawyerModel::with_params(params.clone())?),
                 (None, Some(spring)) => {
-                    Arc::new(SawyerModel::with_params(params.clone())?.with_static_contact(spring)?)
+                    Arc::new(SawyerModel::with_static_contact(params.clone(), spring)?)
                 }
             };
             settings.push((params, t.max_path_length, t.static_contact));

@@ -73,8 +73,23 @@ fn info_lists_every_problem() {
             (len.into(), "success".into())
         );
     }
+    // ML10: 500 tasks grouped by meta-task, 5 held out of each of the ten.
+    let ml10 = lines.iter().find(|l| l["id"] == "ml10").unwrap();
+    assert_eq!(
+        (
+            ml10["train_tasks"].as_array().unwrap().len(),
+            ml10["test_tasks"].as_array().unwrap().len(),
+            ml10["episode_len"].clone()
+        ),
+        (450, 50, 501.into())
+    );
     let table = mpdt(&["info"]);
-    assert!(String::from_utf8_lossy(&table.stdout).contains("not implemented yet"));
+    let table = String::from_utf8_lossy(&table.stdout);
+    let row = table.lines().find(|l| l.starts_with("ml10 ")).unwrap();
+    assert!(
+        row.contains(" 450    50 ") && row.contains("(+40 more)"),
+        "{row}"
+    );
 }
 
 #[test]
@@ -118,8 +133,8 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
         "unknown problem 'hopper'",
     );
     fails_with_one_line(
-        &["gen", "--env", "ml10", "--out", out],
-        "not implemented yet",
+        &["gen", "--env", "ml10", "--quality", "medium", "--out", out],
+        "no medium generator for 'ml10'",
     );
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--quality", "great", "--out", out],

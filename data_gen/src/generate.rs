@@ -8,6 +8,7 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use physics_envs::seeding::derive_seed;
 use physics_envs::tasks::maze_goal::Maze2d;
+use physics_envs::tasks::ml10::MetaTask;
 use physics_envs::{EnvOptions, EpisodeEnd, Problem, ProblemSpec, RewardVariant, Task, problem};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -152,8 +153,9 @@ pub struct GenReport {
     pub seconds: f64,
 }
 
-/// Builds a fresh policy for one episode.
-type PolicyFactory = Box<dyn Fn() -> Box<dyn Policy> + Sync>;
+/// Builds a fresh policy for one episode of the task with this index (ML10's expert depends
+/// on the task's meta-task).
+type PolicyFactory = Box<dyn Fn(usize) -> Result<Box<dyn Policy>, DataError> + Sync>;
 
 /// The policy that produces `quality` data for `problem`, its name for the manifest, and
 /// whether it reports the task solved ([`Policy::solved`]; only the maze2d controller does).
@@ -165,14 +167,14 @@ fn policy_for(
     let id = problem.spec().id.as_str();
     match (id, quality) {
         (_, Quality::Random) => Ok((
-            Box::new(move || Box::new(UniformRandom::new(act_dim, -1.0, 1.0))),
+            Box::new(move |_| Ok(Box::new(UniformRandom::new(act_dim, -1.0, 1.0)))),
             "uniform-random",
             false,
         )),
         ("maze2d", Quality::Expert) => {
             let layout = Maze2d::load()?.layout().clone();
             Ok((
-                Box::new(move || Box::new(WaypointExpert::new(layout.clone()))),
+                Box::new(move |_| Ok(Box::new(WaypointExpert::new(layout.clone())))),
                 "d4rl-waypoint-controller",
                 true,
             ))
@@ -187,11 +189,22 @@ fn policy_for(
                 _ => ScriptedTask::PickPlace,
             };
             Ok((
-                Box::new(move || Box::new(MetaWorldExpert::new(task))),
+                Box::new(move |_| Ok(Box::new(MetaWorldExpert::new(task)))),
                 "metaworld-scripted-policy",
                 false,
             ))
         }
+        ("ml10", Quality::Expert) => Ok((
+            Box::new(|task| {
+                let meta = MetaTask::of_task(task)
+                    .ok_or_else(|| DataError::Invalid(format!("ml10 has no task {task}")))?;
+                Ok(Box::new(MetaWorldExpert::new(ScriptedTask::for_meta_task(
+                    meta,
+                ))))
+            }),
+            "metaworld-scripted-policy",
+            false,
+        )),
         (id, q) => Err(DataError::Invalid(format!("no {q} generator for '{id}' yet"))),
     }
 }
@@ -229,8 +242,8 @@ fn run_job(
 ) -> Result<Outcome, DataError> {
     let mut env = problem.make_env(job.task, options)?;
     let mut policy = match job.kind {
-        Kind::RandomReference => random(),
-        Kind::Main | Kind::Prompt => factory(),
+        Kind::RandomReference => random(job.task)?,
+        Kind::Main | Kind::Prompt => factory(job.task)?,
     };
     for attempt in 0..MAX_ATTEMPTS {
         let path = [

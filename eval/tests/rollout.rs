@@ -29,6 +29,7 @@ impl MockProblem {
             index,
             param: vec![index as f32, -1.0],
             split,
+            episode_len: 10,
         };
         Self {
             spec: ProblemSpec {

@@ -1,8 +1,8 @@
 //! `cargo bench -p physics_envs`: env steps per second under uniform random actions for every
-//! implemented problem, one thread and a 2-thread VecEnv, one JSON line per result (the same
+//! problem, one thread and a 2-thread VecEnv, one JSON line per result (the same
 //! loops as `mpdt bench env`). Set `MPDT_BENCH_STEPS` to change the steps timed (default 100 000).
 
-use physics_envs::{PROBLEM_IDS, ProblemError, bench, problem};
+use physics_envs::{PROBLEM_IDS, bench, problem};
 
 fn main() {
     let steps = std::env::var("MPDT_BENCH_STEPS")
@@ -10,11 +10,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(100_000);
     for id in PROBLEM_IDS {
-        let p = match problem(id) {
-            Ok(p) => p,
-            Err(ProblemError::NotImplemented { .. }) => continue,
-            Err(e) => panic!("{id}: {e}"),
-        };
+        let p = problem(id).unwrap_or_else(|e| panic!("{id}: {e}"));
         for threads in [1, 2] {
             let measured = bench::run(p.as_ref(), steps, threads, None, 0)
                 .unwrap_or_else(|e| panic!("{id}: {e}"));

@@ -37,14 +37,6 @@ pub enum ProblemError {
         /// The known ids, comma separated.
         known: String,
     },
-    /// The id is registered but its environment is not implemented yet.
-    #[error("problem '{id}' is not implemented yet (implemented: {implemented})")]
-    NotImplemented {
-        /// The id asked for.
-        id: String,
-        /// The implemented ids, comma separated.
-        implemented: String,
-    },
     /// An asset file is malformed.
     #[error("asset {file}: {message}")]
     Asset {

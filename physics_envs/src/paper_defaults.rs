@@ -70,7 +70,7 @@ impl PaperDefaults {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::{IMPLEMENTED, problem};
+    use crate::problem::{PROBLEM_IDS, problem};
 
     #[test]
     fn every_problem_carries_the_papers_table() {
@@ -81,9 +81,10 @@ mod tests {
             ("ml1-reach", 30, 1, 2, DataSource::Scripted),
             ("ml1-push", 30, 1, 2, DataSource::Scripted),
             ("ml1-pick-place", 15, 1, 2, DataSource::Scripted),
+            ("ml10", 30, 1, 2, DataSource::Scripted),
             ("maze2d", 30, 1, 2, DataSource::Scripted),
         ];
-        assert_eq!(expected.len(), IMPLEMENTED.len());
+        assert_eq!(expected.len(), PROBLEM_IDS.len());
         for (id, l, j, h, data) in expected {
             let p = problem(id).unwrap().spec().paper;
             assert_eq!(
@@ -94,7 +95,7 @@ mod tests {
                     p.iterations,
                     p.data
                 ),
-                (l, j, h, 6000, data),
+                (l, j, h, if id == "ml10" { 15_500 } else { 6000 }, data),
                 "{id}"
             );
         }

@@ -11,6 +11,7 @@ use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
 use crate::tasks::ml1::{Ml1, Ml1Kind};
+use crate::tasks::ml10::Ml10;
 use crate::time_limit::TimeLimit;
 use crate::{Env, ProblemError};
 
@@ -53,6 +54,9 @@ pub struct Task {
     pub param: Vec<f32>,
     /// Train or test.
     pub split: Split,
+    /// Steps before the episode is truncated: the problem's `episode_len` unless the task's
+    /// family has a shorter limit (ML10's pick-place, `max_path_length` 100 among 500s).
+    pub episode_len: usize,
 }
 
 /// The per-step reward shape of a problem.
@@ -104,8 +108,9 @@ pub struct ProblemSpec {
     pub act_dim: usize,
     /// Task-parameter length dim(c).
     pub task_dim: usize,
-    /// Steps per episode (time limit). For Meta-World `max_path_length + 1`, the most steps an
-    /// episode of the author's copy can take.
+    /// The longest episode any task can have (time limit; a task may have a shorter one,
+    /// [`Task::episode_len`]). For Meta-World `max_path_length + 1`, the most steps an episode
+    /// of the author's copy can take.
     pub episode_len: usize,
     /// The default episode-end rule ([`EpisodeEnd::Success`] needs a success test).
     pub episode_end: EpisodeEnd,
@@ -146,13 +151,16 @@ impl ProblemSpec {
         self.reward_variants[0]
     }
 
-    /// `env` behind the time limit and, for the delayed variant, the reward delay: the
-    /// environment `make_env` hands out. Fails if the problem does not offer the variant.
+    /// `env`, the environment of task `task`, behind the task's time limit and, for the
+    /// delayed variant, the reward delay: the environment `make_env` hands out. Fails if the
+    /// problem does not offer the variant.
     pub fn wrap<E: Env + 'static>(
         &self,
         options: EnvOptions,
+        task: usize,
         env: E,
     ) -> Result<Box<dyn Env>, ProblemError> {
+        let limit = self.task(task)?.episode_len;
         let variant = options.reward.unwrap_or(self.default_reward());
         self.check_reward(variant)?;
         let end = options.episode_end.unwrap_or(self.episode_end);
@@ -161,7 +169,7 @@ impl ProblemSpec {
             EpisodeEnd::Success => Box::new(EndAtSuccess::new(env)),
             EpisodeEnd::TimeLimit => Box::new(env),
         };
-        let limited = TimeLimit::new(ended, self.episode_len);
+        let limited = TimeLimit::new(ended, limit);
         Ok(match variant {
             RewardVariant::Delayed => Box::new(DelayedReward::new(limited)),
             _ => Box::new(limited),
@@ -231,16 +239,6 @@ pub trait Problem: Send + Sync {
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError>;
 }
 
-/// The ids whose environments exist.
-pub const IMPLEMENTED: [&str; 6] = [
-    "cheetah-vel",
-    "ant-dir",
-    "ml1-reach",
-    "ml1-push",
-    "ml1-pick-place",
-    "maze2d",
-];
-
 /// Looks a problem up by id.
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
     match id {
@@ -250,10 +248,7 @@ pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
         "ml1-reach" => Ok(Box::new(Ml1::load(Ml1Kind::Reach)?)),
         "ml1-push" => Ok(Box::new(Ml1::load(Ml1Kind::Push)?)),
         "ml1-pick-place" => Ok(Box::new(Ml1::load(Ml1Kind::PickPlace)?)),
-        known if PROBLEM_IDS.contains(&known) => Err(ProblemError::NotImplemented {
-            id: id.to_string(),
-            implemented: IMPLEMENTED.join(", "),
-        }),
+        "ml10" => Ok(Box::new(Ml10::load()?)),
         _ => Err(ProblemError::Unknown {
             id: id.to_string(),
             known: PROBLEM_IDS.join(", "),
@@ -266,22 +261,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn registry_knows_every_id_and_says_what_is_missing() {
+    fn registry_builds_every_id_and_names_the_known_ones() {
         for id in PROBLEM_IDS {
-            match problem(id) {
-                Ok(p) => assert_eq!(p.spec().id, id),
-                Err(e) => assert!(
-                    matches!(e, ProblemError::NotImplemented { .. }),
-                    "{id}: {e}"
-                ),
-            }
+            let p = problem(id).unwrap();
+            assert_eq!(p.spec().id, id);
+            assert!(
+                p.spec()
+                    .tasks
+                    .iter()
+                    .all(|t| (1..=p.spec().episode_len).contains(&t.episode_len)),
+                "{id}: a task limit above the problem's"
+            );
         }
         let err = problem("hopper").err().unwrap();
         assert!(
-            err.to_string().contains("unknown problem 'hopper'"),
+            err.to_string().contains("unknown problem 'hopper'")
+                && err.to_string().contains("ml10"),
             "{err}"
         );
-        let err = problem("ml10").err().unwrap();
-        assert!(err.to_string().contains("not implemented yet"), "{err}");
     }
 }

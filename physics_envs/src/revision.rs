@@ -28,7 +28,7 @@ pub fn physics_revision(problem: &str, code: u32, robot: &str, settings: &impl D
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::{IMPLEMENTED, problem};
+    use crate::problem::{PROBLEM_IDS, problem};
 
     #[test]
     fn the_revision_follows_code_robot_and_settings_only() {
@@ -51,11 +51,11 @@ mod tests {
             physics_revision("x", 1, "<mujoco/>", &(0.010001_f32, 5_usize))
         );
         // every problem has its own, and the three ML1 problems differ (reach has its own solver)
-        let revisions: Vec<String> = IMPLEMENTED
+        let revisions: Vec<String> = PROBLEM_IDS
             .iter()
             .map(|id| problem(id).unwrap().spec().physics_revision.clone())
             .collect();
-        for (id, r) in IMPLEMENTED.iter().zip(&revisions) {
+        for (id, r) in PROBLEM_IDS.iter().zip(&revisions) {
             assert!(r.starts_with(&format!("{id}-s")), "{r}");
         }
         let mut unique = revisions.clone();

@@ -3,7 +3,7 @@
 //! states and rewards under random actions, episodes that end by the stated rule within the
 //! time limit, and bad actions refused without touching the state.
 
-use physics_envs::problem::{IMPLEMENTED, problem};
+use physics_envs::problem::{PROBLEM_IDS, problem};
 use physics_envs::seeding::derive_seed;
 use physics_envs::{EnvOptions, EpisodeEnd, Problem, Split, Step};
 use rand::{Rng, SeedableRng};
@@ -37,7 +37,7 @@ fn bits(v: &[Vec<f32>]) -> Vec<u32> {
 
 #[test]
 fn every_registered_problem_keeps_the_env_contract() {
-    for id in IMPLEMENTED {
+    for id in PROBLEM_IDS {
         let p = problem(id).unwrap();
         let spec = p.spec();
         assert_eq!(spec.id, id);
@@ -52,6 +52,12 @@ fn every_registered_problem_keeps_the_env_contract() {
                 "{id} task {i}"
             );
             assert!(t.param.iter().all(|c| c.is_finite()), "{id} task {i}");
+            assert!(
+                (1..=spec.episode_len).contains(&t.episode_len),
+                "{id} task {i}: limit {} outside 1..={}",
+                t.episode_len,
+                spec.episode_len
+            );
         }
         assert!(
             spec.tasks_in(Split::Train).count() > 0,
@@ -68,7 +74,14 @@ fn every_registered_problem_keeps_the_env_contract() {
         );
 
         let test = spec.tasks_in(Split::Test).next().unwrap().index;
-        for task in [0, test] {
+        // and the task with the shortest limit, where a family has its own (ML10's pick-place)
+        let shortest = spec.tasks.iter().min_by_key(|t| t.episode_len).unwrap();
+        let mut tasks = vec![0, test];
+        if shortest.episode_len < spec.episode_len {
+            tasks.push(shortest.index);
+        }
+        for task in tasks {
+            let limit = spec.tasks[task].episode_len;
             let (obs, steps) = random_episode(p.as_ref(), task, 7);
             assert!(
                 obs.iter()
@@ -82,7 +95,10 @@ fn every_registered_problem_keeps_the_env_contract() {
                 "{id} task {task}"
             );
             let last = steps.last().unwrap();
-            assert!(steps.len() <= spec.episode_len, "{id}: past the time limit");
+            assert!(
+                steps.len() <= limit,
+                "{id} task {task}: past the time limit"
+            );
             assert!(
                 steps[..steps.len() - 1]
                     .iter()
@@ -90,7 +106,7 @@ fn every_registered_problem_keeps_the_env_contract() {
                 "{id}"
             );
             if last.truncated && !last.terminated {
-                assert_eq!(steps.len(), spec.episode_len, "{id}: truncated early");
+                assert_eq!(steps.len(), limit, "{id} task {task}: truncated early");
             } else {
                 assert!(last.terminated, "{id} task {task}: the episode never ended");
                 assert!(

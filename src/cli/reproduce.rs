@@ -23,6 +23,20 @@ use super::progress::{bar, sac_bars};
 use super::study_report::{StageTimes, StudyReport, load_stages, stages_path};
 use super::train::{RunConfig, TrainArgs, run_config, train_run};
 
+/// The methods the paper compares on `problem` (those with an unseen-task score in its
+/// tables), or all five for a problem the paper does not have.
+fn paper_methods(problem: &str) -> Vec<Method> {
+    let reported: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|&m| eval::paper_score(problem, Split::Test, m).is_some())
+        .collect();
+    if reported.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        reported
+    }
+}
+
 /// Options of `mpdt reproduce`.
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
@@ -35,7 +49,8 @@ pub struct ReproduceArgs {
     /// Training seeds, comma separated (default: the preset's).
     #[arg(long, value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
-    /// Methods, comma separated (default: all five).
+    /// Methods, comma separated (default: those the paper compares on the problem: all five,
+    /// on ML10 Task-Learned-DT, Task-DT and Trajectory-DT).
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
     /// Learned prompt length L of Task-Learned-DT and Pure-Learned-DT (default: the paper's).
@@ -102,7 +117,7 @@ impl Study {
         };
         let methods: Vec<Method> = match &args.methods {
             Some(list) => list.iter().map(|m| m.parse()).collect::<Result<_, _>>()?,
-            None => Method::ALL.to_vec(),
+            None => paper_methods(&args.env),
         };
         let specs = run_specs(
             &args.env,

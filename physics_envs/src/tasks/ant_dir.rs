@@ -88,6 +88,7 @@ impl AntDir {
         let file: TaskFile = parse_toml(ANT_DIR_TASKS)?;
         let tasks = tasks_from(
             ANT_DIR_TASKS.0,
+            file.episode.length,
             file.task.into_iter().map(|e| TaskEntry {
                 index: e.index,
                 param: e.theta,
@@ -133,7 +134,7 @@ impl Problem for AntDir {
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        self.base.wrapped(options, self.task_env(task)?)
+        self.base.wrapped(options, task, self.task_env(task)?)
     }
 }
 

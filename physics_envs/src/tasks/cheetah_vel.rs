@@ -80,6 +80,7 @@ impl CheetahVel {
         let file: TaskFile = parse_toml(CHEETAH_VEL_TASKS)?;
         let tasks = tasks_from(
             CHEETAH_VEL_TASKS.0,
+            file.episode.length,
             file.task.into_iter().map(|e| TaskEntry {
                 index: e.index,
                 param: e.velocity,
@@ -117,7 +118,7 @@ impl Problem for CheetahVel {
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        self.base.wrapped(options, self.task_env(task)?)
+        self.base.wrapped(options, task, self.task_env(task)?)
     }
 }
 

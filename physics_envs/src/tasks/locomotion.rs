@@ -45,6 +45,7 @@ pub(crate) struct TaskEntry {
 /// Checks that task indices run 0, 1, 2, ... and turns the entries into [`Task`]s.
 pub(crate) fn tasks_from(
     file: &str,
+    episode_len: usize,
     entries: impl IntoIterator<Item = TaskEntry>,
 ) -> Result<Vec<Task>, ProblemError> {
     entries
@@ -61,6 +62,7 @@ pub(crate) fn tasks_from(
                 index: i,
                 param: vec![e.param],
                 split: e.split,
+                episode_len,
             })
         })
         .collect()
@@ -156,14 +158,15 @@ impl LocomotionProblem {
         Ok((body, param))
     }
 
-    /// Checks `options` and wraps `env` in the problem's time limit, and that in the delayed
-    /// reward when `options` asks for it.
+    /// Checks `options` and wraps `env`, task `task`'s environment, in the problem's time
+    /// limit, and that in the delayed reward when `options` asks for it.
     pub(crate) fn wrapped<E: Env + 'static>(
         &self,
         options: EnvOptions,
+        task: usize,
         env: E,
     ) -> Result<Box<dyn Env>, ProblemError> {
-        self.spec.wrap(options, env)
+        self.spec.wrap(options, task, env)
     }
 }
 

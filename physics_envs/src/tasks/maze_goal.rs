@@ -137,6 +137,7 @@ impl Maze2d {
                 index: i,
                 param: vec![t.goal[0] as f32, t.goal[1] as f32],
                 split: t.split,
+                episode_len: asset.episode.length,
             });
         }
         let spec = ProblemSpec {
@@ -201,7 +202,7 @@ impl Problem for Maze2d {
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
         let reward = options.reward.unwrap_or(self.spec.default_reward());
-        self.spec.wrap(options, self.goal_env(task, reward)?)
+        self.spec.wrap(options, task, self.goal_env(task, reward)?)
     }
 }
 

@@ -337,6 +337,7 @@ impl Ml1 {
                 } else {
                     Split::Train
                 },
+                episode_len: max_path_length + 1,
             })
             .collect();
         let spec = ProblemSpec {
@@ -396,7 +397,7 @@ impl Problem for Ml1 {
     }
 
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
-        self.spec.wrap(options, self.task_env(task)?)
+        self.spec.wrap(options, task, self.task_env(task)?)
     }
 }
 

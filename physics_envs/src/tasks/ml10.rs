@@ -26,7 +26,6 @@ use crate::robots::sawyer::{ContactSpring, SawyerModel, SceneParams};
 use crate::tasks::ml1::{Ml1Env, Ml1Kind, RANGE_SLACK, task_draws};
 use crate::tasks::ml10_fixture::{FixtureEnv, FixtureKind};
 use crate::tasks::ml10_object::{ObjectEnv, ObjectKind};
-use crate::time_limit::TimeLimit;
 use crate::{
     EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split, Task,
 };
@@ -73,6 +72,11 @@ impl MetaTask {
         MetaTask::Sweep,
         MetaTask::Basketball,
     ];
+
+    /// The meta-task of ML10 task `index` (index = 50·m + k), if there is such a task.
+    pub fn of_task(index: usize) -> Option<MetaTask> {
+        MetaTask::ALL.get(index / TASKS_PER_META_TASK).copied()
+    }
 
     /// The id in `assets/ml10/tasks.toml` (Meta-World's name without `-v2`).
     pub fn id(self) -> &'static str {
@@ -328,6 +332,7 @@ impl Ml10 {
                     } else {
                         Split::Train
                     },
+                    episode_len: t.max_path_length + 1,
                 });
             }
         }
@@ -368,12 +373,11 @@ impl Ml10 {
     /// The meta-task and position within it of task `index`.
     pub fn locate(&self, index: usize) -> Result<(MetaTask, usize), ProblemError> {
         self.spec.task(index)?;
-        let m = index / TASKS_PER_META_TASK;
-        Ok((self.tables[m].kind, index % TASKS_PER_META_TASK))
+        let kind = MetaTask::of_task(index).expect("a task of the spec has a meta-task");
+        Ok((kind, index % TASKS_PER_META_TASK))
     }
 
-    /// The un-wrapped environment of task `index` (its own `max_path_length` limit included
-    /// where it is shorter than the problem's).
+    /// The un-wrapped environment (no time limit) of task `index`.
     pub fn task_env(&self, index: usize) -> Result<Box<dyn crate::Env>, ProblemError> {
         let (kind, k) = self.locate(index)?;
         let m = index / TASKS_PER_META_TASK;
@@ -410,11 +414,7 @@ impl Ml10 {
                 ))
             }
         };
-        Ok(if table.max_path_length + 1 < self.spec.episode_len {
-            Box::new(TimeLimit::new(env, table.max_path_length + 1))
-        } else {
-            env
-        })
+        Ok(env)
     }
 }
 
@@ -444,7 +444,7 @@ impl Problem for Ml10 {
         task: usize,
         options: EnvOptions,
     ) -> Result<Box<dyn crate::Env>, ProblemError> {
-        self.spec.wrap(options, self.task_env(task)?)
+        self.spec.wrap(options, task, self.task_env(task)?)
     }
 }
 

@@ -35,14 +35,95 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DataError> {
 
 /// A dataset directory being assembled next to its final place.
 pub struct Staging {
-    dir: tempfile::TempDir,
+    dir: StagingDir,
     out: PathBuf,
 }
 
+/// Where a [`Staging`] assembles its files.
+enum StagingDir {
+    /// Removed when dropped: an interrupted generation leaves nothing behind.
+    Temp(tempfile::TempDir),
+    /// `.NAME.mpdt-partial` beside the output, kept when dropped so that a restarted
+    /// generation with the same settings reuses the files it finished.
+    Kept(PathBuf),
+}
+
+/// The file of a resumable staging directory that names the generation it belongs to.
+const GENERATION: &str = "generation.json";
+
 impl Staging {
-    /// Prepares to write `out`: creates its parent and a hidden staging directory beside it.
-    /// Refuses an existing `out` that is not a dataset.
+    /// Prepares to write `out`: creates its parent and a hidden staging directory beside it
+    /// that vanishes unless committed. Refuses an existing `out` that is not a dataset.
     pub fn new(out: &Path) -> Result<Self, DataError> {
+        let parent = Self::prepare(out)?;
+        let dir = tempfile::Builder::new()
+            .prefix(".mpdt-staging-")
+            .tempdir_in(&parent)
+            .map_err(DataError::io(&parent))?;
+        Ok(Self {
+            dir: StagingDir::Temp(dir),
+            out: out.to_path_buf(),
+        })
+    }
+
+    /// Like [`Staging::new`], but the staging directory `.NAME.mpdt-partial` survives the
+    /// process: if it exists and was started for the same `generation` (a description of every
+    /// setting that fixes the files), its finished files are kept for [`Staging::read`];
+    /// otherwise it is emptied. The second value says whether an earlier run was resumed.
+    pub fn resumable(out: &Path, generation: &str) -> Result<(Self, bool), DataError> {
+        let parent = Self::prepare(out)?;
+        let name = out
+            .file_name()
+            .ok_or_else(|| DataError::Invalid(format!("{}: no directory name", out.display())))?;
+        let dir = parent.join(format!(".{}.mpdt-partial", name.to_string_lossy()));
+        let key = dir.join(GENERATION);
+        let resumed = fs::read_to_string(&key).is_ok_and(|k| k == generation);
+        if resumed {
+            // a killed write's temporary file
+            for entry in fs::read_dir(&dir).map_err(DataError::io(&dir))? {
+                let path = entry.map_err(DataError::io(&dir))?.path();
+                if path
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with(".tmp"))
+                {
+                    fs::remove_file(&path).map_err(DataError::io(&path))?;
+                }
+            }
+        } else {
+            if dir.exists() {
+                fs::remove_dir_all(&dir).map_err(DataError::io(&dir))?;
+            }
+            fs::create_dir_all(&dir).map_err(DataError::io(&dir))?;
+            write_atomic(&key, generation.as_bytes())?;
+        }
+        let staging = Self {
+            dir: StagingDir::Kept(dir),
+            out: out.to_path_buf(),
+        };
+        Ok((staging, resumed))
+    }
+
+    /// The staging directory.
+    fn path(&self) -> &Path {
+        match &self.dir {
+            StagingDir::Temp(d) => d.path(),
+            StagingDir::Kept(p) => p,
+        }
+    }
+
+    /// Removes a staged file (bookkeeping that does not belong in the dataset).
+    pub fn remove(&self, name: &str) -> Result<(), DataError> {
+        let path = self.path().join(name);
+        fs::remove_file(&path).map_err(DataError::io(&path))
+    }
+
+    /// A staged file's bytes, if it is there.
+    pub fn read(&self, name: &str) -> Option<Vec<u8>> {
+        fs::read(self.path().join(name)).ok()
+    }
+
+    /// Creates `out`'s parent; refuses an existing `out` that is neither a dataset nor empty.
+    fn prepare(out: &Path) -> Result<PathBuf, DataError> {
         if out.exists() && !out.join(MANIFEST).exists() {
             let empty = fs::read_dir(out)
                 .map_err(DataError::io(out))?
@@ -59,20 +140,13 @@ impl Staging {
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         fs::create_dir_all(parent).map_err(DataError::io(parent))?;
-        let dir = tempfile::Builder::new()
-            .prefix(".mpdt-staging-")
-            .tempdir_in(parent)
-            .map_err(DataError::io(parent))?;
-        Ok(Self {
-            dir,
-            out: out.to_path_buf(),
-        })
+        Ok(parent.to_path_buf())
     }
 
-    /// Writes one file into the staging directory; returns its sha256.
+    /// Writes one file into the staging directory (atomically, so a resumed generation never
+    /// finds half a file); returns its sha256.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<String, DataError> {
-        let path = self.dir.path().join(name);
-        fs::write(&path, bytes).map_err(DataError::io(&path))?;
+        write_atomic(&self.path().join(name), bytes)?;
         Ok(sha256_hex(bytes))
     }
 
@@ -81,7 +155,14 @@ impl Staging {
     pub fn commit(self, manifest: &Manifest) -> Result<PathBuf, DataError> {
         let json = serde_json::to_vec_pretty(manifest).expect("manifest serialises");
         self.write(MANIFEST, &json)?;
-        let staged = self.dir.keep();
+        let staged = match self.dir {
+            StagingDir::Temp(d) => d.keep(),
+            StagingDir::Kept(p) => {
+                let key = p.join(GENERATION);
+                fs::remove_file(&key).map_err(DataError::io(&key))?;
+                p
+            }
+        };
         let old = self.out.with_extension("mpdt-old");
         if self.out.exists() {
             if old.exists() {

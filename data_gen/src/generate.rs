@@ -144,8 +144,11 @@ pub struct GenReport {
     pub manifest: Manifest,
     /// Where.
     pub dir: PathBuf,
-    /// Environment steps simulated, all kinds of episodes included.
+    /// Environment steps simulated by this run, all kinds of episodes included.
     pub env_steps: usize,
+    /// Tasks read back from an earlier, interrupted run of the same command instead of being
+    /// simulated (their steps are not in `env_steps`).
+    pub resumed_tasks: usize,
     /// Fraction of main episodes that the expert solved, by its own report or by the task's
     /// success test (given for experts that report it only: maze2d).
     pub solved_rate: Option<f32>,
@@ -230,6 +233,73 @@ struct Outcome {
     episode: Episode,
     solved: bool,
     faults: usize,
+}
+
+/// Episodes simulated together before their tasks' files are written: a killed generation
+/// loses at most this much work (about one task at the paper's 205 episodes per task).
+const CHUNK_EPISODES: usize = 256;
+
+/// A task whose files are written, with the counts the report sums: what a resumed
+/// generation reads back instead of simulating the task again (`task_XX.done.json`).
+#[derive(Debug, Serialize, Deserialize)]
+struct FinishedTask {
+    record: TaskRecord,
+    env_steps: usize,
+    faults: usize,
+    solved: usize,
+}
+
+impl FinishedTask {
+    fn file(task: usize) -> String {
+        format!("task_{task:02}.done.json")
+    }
+
+    /// The finished task staged by an earlier run, if its record and both files (checked
+    /// against the record's sha256) are there.
+    fn staged(staging: &Staging, task: usize) -> Option<Self> {
+        let done: Self = serde_json::from_slice(&staging.read(&Self::file(task))?).ok()?;
+        let intact = |file: &str, sha: &str| {
+            staging
+                .read(file)
+                .is_some_and(|b| crate::dataset::sha256_hex(&b) == sha)
+        };
+        let r = &done.record;
+        (intact(&r.file, &r.sha256) && intact(&r.prompt_file, &r.prompt_sha256)).then_some(done)
+    }
+
+    /// Writes one task's files from its outcomes (main, prompt, then random-reference
+    /// episodes), then its record: the record last, so a task counts as finished only whole.
+    fn write(
+        staging: &Staging,
+        spec: &ProblemSpec,
+        task: &Task,
+        cfg: &GenConfig,
+        outcomes: &[Outcome],
+    ) -> Result<Self, DataError> {
+        let (main, tail) = outcomes.split_at(cfg.episodes);
+        let (prompts, randoms) = tail.split_at(cfg.prompt_episodes);
+        let episodes = |set: &[Outcome]| set.iter().map(|o| o.episode.clone()).collect::<Vec<_>>();
+        let random_returns: Vec<f32> = randoms.iter().map(|o| o.episode.ret()).collect();
+        let record = write_task(
+            staging,
+            spec,
+            TaskEpisodes {
+                task,
+                main: &episodes(main),
+                prompts: &episodes(prompts),
+                random_return: mean_std_max(&random_returns).0,
+            },
+        )?;
+        let done = Self {
+            record,
+            env_steps: outcomes.iter().map(|o| o.episode.len()).sum(),
+            faults: outcomes.iter().map(|o| o.faults).sum(),
+            solved: main.iter().filter(|o| o.solved).count(),
+        };
+        let json = serde_json::to_vec(&done).expect("a task record serialises");
+        staging.write(&Self::file(task.index), &json)?;
+        Ok(done)
+    }
 }
 
 fn run_job(
@@ -361,8 +431,21 @@ pub(crate) fn manifest(
     }
 }
 
+/// Every setting that fixes a generation's files: a staged partial generation is resumed only
+/// under the same.
+fn generation(cfg: &GenConfig, spec: &ProblemSpec) -> String {
+    serde_json::to_string_pretty(&serde_json::json!({
+        "config": cfg,
+        "physics_revision": spec.physics_revision,
+        "crate_version": env!("CARGO_PKG_VERSION"),
+    }))
+    .expect("the generation settings serialise")
+}
+
 /// Generates the dataset `cfg` describes into `out`, atomically: on any error, or if the
-/// process dies, `out` is left as it was.
+/// process dies, `out` is left as it was. Resumable: finished tasks are staged in
+/// `.NAME.mpdt-partial` beside `out`, and the same command run again simulates only the
+/// others (episodes are seeded by task and index, so the files are the same either way).
 pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenReport, DataError> {
     let start = Instant::now();
     let problem = problem(&cfg.problem)?;
@@ -383,58 +466,62 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
     let options = EnvOptions::default().reward(reward).episode_end(end);
     let (factory, generator, reports_solved) = policy_for(problem.as_ref(), cfg.quality)?;
     let (random, _, _) = policy_for(problem.as_ref(), Quality::Random)?;
-    let staging = Staging::new(out)?;
+    let (staging, _) = Staging::resumable(out, &generation(cfg, &spec))?;
 
-    let mut jobs = Vec::new();
-    for task in &spec.tasks {
-        for (kind, count) in [
-            (Kind::Main, cfg.episodes),
-            (Kind::Prompt, cfg.prompt_episodes),
-            (Kind::RandomReference, cfg.random_episodes),
-        ] {
-            jobs.extend((0..count).map(|episode| Job {
-                task: task.index,
-                kind,
-                episode,
-            }));
+    let per_task = cfg.episodes + cfg.prompt_episodes + cfg.random_episodes;
+    bar.set_length((spec.tasks.len() * per_task) as u64);
+    let mut done: Vec<FinishedTask> = Vec::with_capacity(spec.tasks.len());
+    let (mut env_steps, mut resumed_tasks) = (0, 0);
+    for chunk in spec.tasks.chunks((CHUNK_EPISODES / per_task).max(1)) {
+        let mut finished: Vec<Option<FinishedTask>> = chunk
+            .iter()
+            .map(|task| FinishedTask::staged(&staging, task.index))
+            .collect();
+        resumed_tasks += finished.iter().flatten().count();
+        let mut jobs = Vec::new();
+        for (task, _) in chunk.iter().zip(&finished).filter(|(_, f)| f.is_none()) {
+            for (kind, count) in [
+                (Kind::Main, cfg.episodes),
+                (Kind::Prompt, cfg.prompt_episodes),
+                (Kind::RandomReference, cfg.random_episodes),
+            ] {
+                jobs.extend((0..count).map(|episode| Job {
+                    task: task.index,
+                    kind,
+                    episode,
+                }));
+            }
         }
+        bar.inc(((chunk.len() - jobs.len() / per_task) * per_task) as u64);
+        let outcomes: Vec<Outcome> = jobs
+            .par_iter()
+            .map(|job| {
+                let r = run_job(problem.as_ref(), options, &factory, &random, cfg.seed, job);
+                bar.inc(1);
+                r
+            })
+            .collect::<Result<_, _>>()?;
+        let mut rest = outcomes.as_slice();
+        for (task, slot) in chunk.iter().zip(&mut finished) {
+            if slot.is_some() {
+                continue;
+            }
+            let (mine, tail) = rest.split_at(per_task);
+            rest = tail;
+            let task_done = FinishedTask::write(&staging, &spec, task, cfg, mine)?;
+            env_steps += task_done.env_steps;
+            *slot = Some(task_done);
+        }
+        done.extend(finished.into_iter().flatten());
     }
-    bar.set_length(jobs.len() as u64);
-    let outcomes: Vec<Outcome> = jobs
-        .par_iter()
-        .map(|job| {
-            let r = run_job(problem.as_ref(), options, &factory, &random, cfg.seed, job);
-            bar.inc(1);
-            r
-        })
-        .collect::<Result<_, _>>()?;
-
-    let mut records = Vec::with_capacity(spec.tasks.len());
-    let (mut env_steps, mut faults, mut solved, mut main_total) = (0, 0, 0, 0);
-    let mut rest = outcomes.as_slice();
-    for task in &spec.tasks {
-        let (main, tail) = rest.split_at(cfg.episodes);
-        let (prompts, tail) = tail.split_at(cfg.prompt_episodes);
-        let (randoms, tail) = tail.split_at(cfg.random_episodes);
-        rest = tail;
-        for o in main.iter().chain(prompts).chain(randoms) {
-            env_steps += o.episode.len();
-            faults += o.faults;
-        }
-        solved += main.iter().filter(|o| o.solved).count();
-        main_total += main.len();
-        let episodes = |set: &[Outcome]| set.iter().map(|o| o.episode.clone()).collect::<Vec<_>>();
-        let random_returns: Vec<f32> = randoms.iter().map(|o| o.episode.ret()).collect();
-        records.push(write_task(
-            &staging,
-            &spec,
-            TaskEpisodes {
-                task,
-                main: &episodes(main),
-                prompts: &episodes(prompts),
-                random_return: mean_std_max(&random_returns).0,
-            },
-        )?);
+    let (mut faults, mut solved, mut main_total) = (0, 0, 0);
+    let mut records = Vec::with_capacity(done.len());
+    for d in done {
+        staging.remove(&FinishedTask::file(d.record.index))?;
+        faults += d.faults;
+        solved += d.solved;
+        main_total += d.record.episodes;
+        records.push(d.record);
     }
     let manifest = manifest(&spec, cfg, options, generator, faults, records);
     let dir = staging.commit(&manifest)?;
@@ -442,8 +529,118 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         manifest,
         dir,
         env_steps,
+        resumed_tasks,
         solved_rate: (cfg.quality == Quality::Expert && reports_solved)
             .then(|| solved as f32 / main_total as f32),
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use physics_envs::tasks::ml10::{Ml10, TASKS_PER_META_TASK};
+
+    /// ML10's generator drives every task with its own meta-task's scripted expert.
+    #[test]
+    fn ml10_data_come_from_each_meta_task_s_expert() {
+        let p = Ml10::load().unwrap();
+        let (factory, generator, _) = policy_for(&p, Quality::Expert).unwrap();
+        assert_eq!(generator, "metaworld-scripted-policy");
+        for (m, meta) in MetaTask::ALL.into_iter().enumerate() {
+            let task = m * TASKS_PER_META_TASK + 3;
+            let mut env = p.make_env(task, EnvOptions::default()).unwrap();
+            let mut obs = env.reset(0);
+            let mut built = factory(task).unwrap();
+            let mut expert = MetaWorldExpert::new(ScriptedTask::for_meta_task(meta));
+            for _ in 0..30 {
+                let state = env.privileged();
+                let action = built.act(&obs, &state);
+                assert_eq!(action, expert.act(&obs, &state), "{}", meta.id());
+                obs = env.step(&action).unwrap().obs;
+            }
+        }
+        assert!(factory(p.spec().tasks.len() * 2).is_err());
+    }
+
+    /// A killed generation resumes: finished tasks are read back, not simulated again; a task
+    /// whose staged file was damaged is simulated again, and the result is byte for byte what
+    /// one uninterrupted run writes.
+    #[test]
+    fn a_staged_partial_generation_is_resumed() {
+        let root = tempfile::tempdir().unwrap();
+        let cfg = GenConfig::new("maze2d", Quality::Expert)
+            .episodes(2)
+            .prompt_episodes(1)
+            .random_episodes(1);
+        let whole = root.path().join("whole");
+        generate(&cfg, &whole, &ProgressBar::hidden()).unwrap();
+
+        // What a run killed after three tasks leaves: tasks 0-2 staged, task 0 from other
+        // episodes (seed 99, so its reuse shows), task 1's main file damaged.
+        let p = problem("maze2d").unwrap();
+        let spec = p.spec();
+        let resumed = root.path().join("resumed");
+        let (staging, again) = Staging::resumable(&resumed, &generation(&cfg, spec)).unwrap();
+        assert!(!again);
+        let (factory, _, _) = policy_for(p.as_ref(), cfg.quality).unwrap();
+        let (random, _, _) = policy_for(p.as_ref(), Quality::Random).unwrap();
+        for task in 0..3 {
+            let seed = if task == 0 { 99 } else { cfg.seed };
+            let outcomes: Vec<Outcome> = [
+                (Kind::Main, 2),
+                (Kind::Prompt, 1),
+                (Kind::RandomReference, 1),
+            ]
+            .into_iter()
+            .flat_map(|(kind, n)| {
+                (0..n).map(move |episode| Job {
+                    task,
+                    kind,
+                    episode,
+                })
+            })
+            .map(|job| {
+                run_job(
+                    p.as_ref(),
+                    EnvOptions::default(),
+                    &factory,
+                    &random,
+                    seed,
+                    &job,
+                )
+                .unwrap()
+            })
+            .collect();
+            FinishedTask::write(&staging, spec, &spec.tasks[task], &cfg, &outcomes).unwrap();
+        }
+        staging.write("task_01.npz", b"half a file").unwrap();
+        let reused = staging.read("task_00.npz").unwrap();
+        drop(staging);
+
+        let report = generate(&cfg, &resumed, &ProgressBar::hidden()).unwrap();
+        assert_eq!(report.resumed_tasks, 2, "tasks 0 and 2; 1 was damaged");
+        let file = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
+        assert_eq!(file(&resumed, "task_00.npz"), reused);
+        assert_ne!(file(&whole, "task_00.npz"), reused);
+        for task in 1..spec.tasks.len() {
+            for name in [
+                format!("task_{task:02}.npz"),
+                format!("task_{task:02}_prompt.npz"),
+            ] {
+                assert_eq!(file(&resumed, &name), file(&whole, &name), "{name}");
+            }
+        }
+        let names: Vec<String> = std::fs::read_dir(&resumed)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            names
+                .iter()
+                .all(|n| n.ends_with(".npz") || n == crate::dataset::MANIFEST),
+            "{names:?}"
+        );
+        assert!(!root.path().join(".resumed.mpdt-partial").exists());
+    }
 }

@@ -335,6 +335,7 @@ pub fn generate_sac(
             manifest,
             dir,
             env_steps: env_steps as usize,
+            resumed_tasks: 0,
             solved_rate: None,
             seconds: start.elapsed().as_secs_f64(),
         });

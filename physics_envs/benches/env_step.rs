@@ -12,7 +12,7 @@ fn main() {
     for id in PROBLEM_IDS {
         let p = problem(id).unwrap_or_else(|e| panic!("{id}: {e}"));
         for threads in [1, 2] {
-            let measured = bench::run(p.as_ref(), steps, threads, None, 0)
+            let measured = bench::run(p.as_ref(), steps, threads, None, None, 0)
                 .unwrap_or_else(|e| panic!("{id}: {e}"));
             println!(
                 "{}",

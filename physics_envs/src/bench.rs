@@ -23,6 +23,8 @@ pub struct Throughput {
     pub threads: usize,
     /// Environments stepped.
     pub envs: usize,
+    /// The one task every environment runs, or `None` for a mix spread over all tasks.
+    pub task: Option<usize>,
     /// Environment steps timed (all environments together).
     pub steps: usize,
     /// Wall time of the timed loop, s.
@@ -34,8 +36,7 @@ pub struct Throughput {
 impl Throughput {
     fn new(
         problem: &dyn Problem,
-        threads: usize,
-        envs: usize,
+        (threads, envs, task): (usize, usize, Option<usize>),
         steps: usize,
         start: Instant,
     ) -> Self {
@@ -44,6 +45,7 @@ impl Throughput {
             env: problem.spec().id.clone(),
             threads,
             envs,
+            task,
             steps,
             seconds,
             steps_per_sec: (steps as f64 / seconds).round(),
@@ -51,20 +53,22 @@ impl Throughput {
     }
 }
 
-/// One environment on the calling thread for `threads` = 1 ([`single`]), otherwise a VecEnv of
-/// `envs` environments (default [`ENVS_PER_THREAD`] per thread) on a pool ([`vectorized`]).
+/// One environment on the calling thread for `threads` = 1 ([`single`]: task `task`, default
+/// 0), otherwise a VecEnv of `envs` environments (default [`ENVS_PER_THREAD`] per thread) on a
+/// pool ([`vectorized`]: all on `task`, or spread over the tasks).
 pub fn run(
     problem: &dyn Problem,
     steps: usize,
     threads: usize,
     envs: Option<usize>,
+    task: Option<usize>,
     seed: u64,
 ) -> Result<Throughput, BenchError> {
     if threads == 1 {
-        single(problem, steps, seed)
+        single(problem, steps, task.unwrap_or(0), seed)
     } else {
         let envs = envs.unwrap_or(ENVS_PER_THREAD * threads);
-        vectorized(problem, steps, envs, threads, seed)
+        vectorized(problem, steps, envs, threads, task, seed)
     }
 }
 
@@ -82,11 +86,16 @@ pub enum BenchError {
     Pool(#[from] rayon::ThreadPoolBuildError),
 }
 
-/// `steps` steps of one environment of task 0 on the calling thread, reset whenever an episode
-/// ends; the actions come from a ChaCha8 stream seeded with `seed`.
-pub fn single(problem: &dyn Problem, steps: usize, seed: u64) -> Result<Throughput, BenchError> {
+/// `steps` steps of one environment of task `task` on the calling thread, reset whenever an
+/// episode ends; the actions come from a ChaCha8 stream seeded with `seed`.
+pub fn single(
+    problem: &dyn Problem,
+    steps: usize,
+    task: usize,
+    seed: u64,
+) -> Result<Throughput, BenchError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut env = problem.make_env(0, EnvOptions::default())?;
+    let mut env = problem.make_env(task, EnvOptions::default())?;
     let mut action = vec![0.0f32; problem.spec().act_dim];
     env.reset(0);
     let start = Instant::now();
@@ -98,22 +107,31 @@ pub fn single(problem: &dyn Problem, steps: usize, seed: u64) -> Result<Throughp
             env.reset(i as u64);
         }
     }
-    Ok(Throughput::new(problem, 1, 1, steps, start))
+    Ok(Throughput::new(problem, (1, 1, Some(task)), steps, start))
 }
 
-/// At least `steps` steps of a [`VecEnv`] of `envs` environments (tasks round-robin) on a pool
-/// of `threads` threads, in whole rounds of one step per environment.
+/// At least `steps` steps of a [`VecEnv`] of `envs` environments on a pool of `threads`
+/// threads, in whole rounds of one step per environment: all on task `task`, or for `None` on
+/// tasks spread evenly over the task list (environment i on task ⌊i·tasks/envs⌋ when there
+/// are more tasks than environments, so ML10's mix covers every meta-task; round-robin
+/// otherwise).
 pub fn vectorized(
     problem: &dyn Problem,
     steps: usize,
     envs: usize,
     threads: usize,
+    task: Option<usize>,
     seed: u64,
 ) -> Result<Throughput, BenchError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let tasks = problem.spec().tasks.len();
+    let task_of = |i: usize| match task {
+        Some(t) => t,
+        None if tasks > envs => i * tasks / envs,
+        None => i % tasks,
+    };
     let made = (0..envs)
-        .map(|i| problem.make_env(i % tasks, EnvOptions::default()))
+        .map(|i| problem.make_env(task_of(i), EnvOptions::default()))
         .collect::<Result<Vec<_>, _>>()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -139,8 +157,7 @@ pub fn vectorized(
         }
         Ok(Throughput::new(
             problem,
-            threads,
-            envs,
+            (threads, envs, task),
             rounds * envs,
             start,
         ))

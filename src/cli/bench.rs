@@ -103,6 +103,10 @@ pub struct BenchEnvArgs {
     /// Total environment steps to time.
     #[arg(long, default_value_t = 300_000)]
     steps: usize,
+    /// The task every environment runs (default: task 0 on one thread, a mix spread over all
+    /// tasks on a VecEnv). On ML10, 50·m + k is task k of meta-task m.
+    #[arg(long)]
+    task: Option<usize>,
     /// Print JSON only.
     #[arg(long)]
     json: bool,
@@ -121,12 +125,23 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
 fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.threads >= 1, "--threads must be at least 1");
     let p = problem(&args.env)?;
-    let m = physics_envs::bench::run(p.as_ref(), args.steps, args.threads, args.envs, 0)?;
+    if let Some(task) = args.task {
+        p.spec().task(task)?;
+    }
+    let m = physics_envs::bench::run(
+        p.as_ref(),
+        args.steps,
+        args.threads,
+        args.envs,
+        args.task,
+        0,
+    )?;
     if args.json {
         println!("{}", serde_json::to_string(&m)?);
     } else {
+        let tasks = m.task.map_or("mixed tasks".into(), |t| format!("task {t}"));
         println!(
-            "{}: {:.0} env steps/s ({} thread(s), {} env(s), {} steps in {:.2} s)",
+            "{}: {:.0} env steps/s ({} thread(s), {} env(s), {tasks}, {} steps in {:.2} s)",
             m.env, m.steps_per_sec, m.threads, m.envs, m.steps, m.seconds
         );
     }

@@ -161,6 +161,13 @@ fn print_report(report: &GenReport) {
         .solved_rate
         .map(|r| format!(", expert solved {:.1} % of episodes", 100.0 * r))
         .unwrap_or_default();
+    if report.resumed_tasks > 0 {
+        println!(
+            "resumed: {} of {} tasks were finished by an earlier run of this command",
+            report.resumed_tasks,
+            m.tasks.len()
+        );
+    }
     println!(
         "wrote {} ({} tasks x {} episodes, {} {} reward, episodes end at {}{solved}) in {:.1} s, {:.0} env steps/s",
         report.dir.display(),

@@ -130,7 +130,7 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
 
     fails_with_one_line(
         &["gen", "--env", "hopper", "--out", out],
-        "unknown problem 'hopper'",
+        "invalid value 'hopper' for '--env <ENV>' [possible values: cheetah-vel,",
     );
     fails_with_one_line(
         &["gen", "--env", "ml10", "--quality", "medium", "--out", out],
@@ -138,11 +138,11 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
     );
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--quality", "great", "--out", out],
-        "unknown quality 'great'",
+        "invalid value 'great' for '--quality <QUALITY>'",
     );
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--reward", "shaped", "--out", out],
-        "unknown reward variant 'shaped'",
+        "invalid value 'shaped' for '--reward <REWARD>'",
     );
     fails_with_one_line(
         &[
@@ -162,7 +162,7 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
             "--out",
             out,
         ],
-        "unknown SAC preset 'fast'",
+        "invalid value 'fast' for '--preset <PRESET>'",
     );
     let sac = |extra: &[&'static str]| -> Vec<&str> {
         let mut args = vec!["gen", "--env", "cheetah-vel", "--quality", "all"];
@@ -170,11 +170,14 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
         args.extend(["--out", out]);
         args
     };
-    fails_with_one_line(&sac(&["--sac-mode", "shared"]), "unknown SAC mode 'shared'");
+    fails_with_one_line(
+        &sac(&["--sac-mode", "shared"]),
+        "invalid value 'shared' for '--sac-mode <SAC_MODE>'",
+    );
     fails_with_one_line(&sac(&["--learners", "0"]), "--learners 0: must be 1 to 40");
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--quality", "all", "--out", out],
-        "unknown quality 'all'",
+        "--quality all needs a problem whose data come from SAC learners",
     );
     let file = root.path().join("file");
     std::fs::write(&file, "x").unwrap();
@@ -236,7 +239,7 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
     let r = run.to_str().unwrap();
     fails_with_one_line(
         &["train", "--data", d, "--method", "bc", "--out", r],
-        "unknown method 'bc'",
+        "invalid value 'bc' for '--method <METHOD>'",
     );
     fails_with_one_line(
         &[
@@ -264,7 +267,7 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
             "--out",
             r,
         ],
-        "unknown --state-stats 'some'",
+        "invalid value 'some' for '--state-stats <STATE_STATS>'",
     );
     fails_with_one_line(
         &[
@@ -289,7 +292,7 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
     fails_with_one_line(&tiny("2"), "different settings");
     fails_with_one_line(
         &["eval", "--run", r, "--split", "val"],
-        "unknown split 'val'",
+        "invalid value 'val' for '--split <SPLIT>'",
     );
     let ok = mpdt(&[
         "eval",
@@ -329,7 +332,7 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
             "--out",
             r,
         ],
-        "unknown preset 'huge'",
+        "invalid value 'huge' for '--preset <PRESET>'",
     );
 
     // data simulated with another physics revision are refused by name, with the way out

@@ -24,6 +24,7 @@ use crate::{DataError, Episode, Manifest, TaskArrays, TaskRecord, npz};
 /// Data quality, as in the paper's random / medium / expert datasets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Quality {
     /// Uniform random actions.
     Random,

@@ -142,6 +142,12 @@ impl SacGenConfig {
         }
     }
 
+    /// The names [`Self::preset`] takes for its preset.
+    pub const PRESETS: [&str; 2] = ["default", "quick"];
+
+    /// The names [`Self::preset`] takes for its mode.
+    pub const MODES: [&str; 2] = ["multi-task", "per-task"];
+
     /// A named preset (`default`: [`Self::new`], in multi-task mode with [`MULTI_TASK_STEPS`];
     /// `quick`: [`Self::quick`]) in `mode` (`multi-task` with `learners` learners, or
     /// `per-task`): what `mpdt gen` and `mpdt reproduce` build.
@@ -156,7 +162,8 @@ impl SacGenConfig {
             "quick" => Self::quick(problem),
             other => {
                 return Err(DataError::Invalid(format!(
-                    "unknown SAC preset '{other}' (known: default, quick)"
+                    "unknown SAC preset '{other}' (known: {})",
+                    Self::PRESETS.join(", ")
                 )));
             }
         };
@@ -167,7 +174,8 @@ impl SacGenConfig {
             }
             "multi-task" => base.multi_task(learners),
             other => Err(DataError::Invalid(format!(
-                "unknown SAC mode '{other}' (known: multi-task, per-task)"
+                "unknown SAC mode '{other}' (known: {})",
+                Self::MODES.join(", ")
             ))),
         }
     }

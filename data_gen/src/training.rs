@@ -8,6 +8,7 @@ use crate::{DataError, Dataset, TaskArrays};
 /// Where state normalisation statistics come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum StateStatsSource {
     /// Training tasks only: no test-task data reaches training (mpdt's default).
     TrainTasks,

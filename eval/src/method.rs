@@ -11,6 +11,7 @@ use crate::EvalError;
 /// A prompting scheme of the Decision Transformer (paper §4, Table 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Method {
     /// Task parameters plus a learned prompt: the full minimalist prompt (ours).
     TaskLearnedDt,

@@ -11,6 +11,7 @@ use crate::{Env, EnvError, Privileged, Step};
 /// The episode-end rule of a problem's environments.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum EpisodeEnd {
     /// `terminated` at the first step whose success test holds, else truncated at the time
     /// limit. The minimalist-prompt author's Meta-World copy does this in

@@ -29,6 +29,7 @@ pub const PROBLEM_IDS: [&str; 7] = [
 /// Whether a task is used for training or held out for zero-shot evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Split {
     /// Seen during training.
     Train,
@@ -62,6 +63,7 @@ pub struct Task {
 /// The per-step reward shape of a problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum RewardVariant {
     /// An indicator of being in the goal region (maze2d-medium-v1).
     Sparse,

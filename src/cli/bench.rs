@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 use data_gen::{Dataset, GenConfig, Quality, generate};
+use eval::Method;
 use physics_envs::{Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -54,12 +55,12 @@ pub struct BenchSacArgs {
 #[derive(Debug, Args)]
 pub struct BenchEvalArgs {
     /// Problem id.
-    #[arg(long = "env", default_value = "maze2d")]
+    #[arg(long = "env", default_value = "maze2d", value_parser = super::problem_ids())]
     env: String,
     /// The DT variant (its weights are a fresh initialisation: throughput does not depend on
     /// them, since every episode runs to the time limit on maze2d).
-    #[arg(long, default_value = "task-learned-dt")]
-    method: String,
+    #[arg(long, value_enum, default_value_t = Method::TaskLearnedDt)]
+    method: Method,
     /// Episodes per test task.
     #[arg(long, default_value_t = 20)]
     episodes: usize,
@@ -92,7 +93,7 @@ pub struct BenchTrainArgs {
 #[derive(Debug, Args)]
 pub struct BenchEnvArgs {
     /// Problem id.
-    #[arg(long = "env", default_value = "maze2d")]
+    #[arg(long = "env", default_value = "maze2d", value_parser = super::problem_ids())]
     env: String,
     /// Worker threads. 1 steps a single env in this thread; more step a VecEnv on a pool.
     #[arg(long, default_value_t = 1)]
@@ -181,7 +182,7 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
     let m = dataset.manifest();
     let train_args = TrainArgs {
         data: data.clone(),
-        method: args.method.clone(),
+        method: args.method,
         hidden: args.hidden,
         layers: args.layers,
         context: args.context,
@@ -200,7 +201,7 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
     let out = inputs.rollout(&m.problem, policy, args.episodes, 0)?;
     let seconds = start.elapsed().as_secs_f64();
     let rate = out.env_steps as f64 / seconds;
-    let record = json!({"env": args.env, "method": args.method, "tasks": out.tasks.len(), "episodes_per_task": args.episodes, "env_steps": out.env_steps, "policy_calls": out.policy_calls, "seconds": seconds, "steps_per_sec": rate.round(), "ms_per_policy_call": 1e3 * seconds / out.policy_calls as f64});
+    let record = json!({"env": args.env, "method": args.method.id(), "tasks": out.tasks.len(), "episodes_per_task": args.episodes, "env_steps": out.env_steps, "policy_calls": out.policy_calls, "seconds": seconds, "steps_per_sec": rate.round(), "ms_per_policy_call": 1e3 * seconds / out.policy_calls as f64});
     if args.json {
         println!("{record}");
     } else {

@@ -19,9 +19,9 @@ pub struct EvalArgs {
     /// Run directory written by `mpdt train`.
     #[arg(long)]
     run: PathBuf,
-    /// test (unseen tasks, zero-shot) or train (seen tasks).
-    #[arg(long, default_value = "test")]
-    split: String,
+    /// The tasks: test (unseen, zero-shot) or train (seen).
+    #[arg(long, value_enum, default_value_t = Split::Test)]
+    split: Split,
     /// Episodes per task.
     #[arg(long, default_value_t = eval::DEFAULT_EPISODES_PER_TASK)]
     episodes: usize,
@@ -31,15 +31,6 @@ pub struct EvalArgs {
     /// Print the results as JSON.
     #[arg(long)]
     json: bool,
-}
-
-/// Parses a split name.
-pub fn parse_split(s: &str) -> anyhow::Result<Split> {
-    match s {
-        "test" => Ok(Split::Test),
-        "train" => Ok(Split::Train),
-        other => anyhow::bail!("unknown split '{other}' (known: test, train)"),
-    }
 }
 
 /// What an evaluation needs from the dataset: per task its score references and target
@@ -168,7 +159,7 @@ pub fn print_table(results: &EvalResults) {
 
 /// Evaluates the run's final checkpoint and stores the results.
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    let split = parse_split(&args.split)?;
+    let split = args.split;
     let config = load_run_config(&args.run)?;
     let dataset = Dataset::open(&config.data)?;
     // `mpdt train` checked it when the run started; the data may have been regenerated since

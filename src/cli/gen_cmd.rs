@@ -15,22 +15,22 @@ use super::progress::{bar, sac_bars};
 #[derive(Debug, Args)]
 pub struct GenArgs {
     /// Problem id (see `mpdt info`).
-    #[arg(long = "env")]
+    #[arg(long = "env", value_parser = super::problem_ids())]
     env: String,
-    /// Data quality: expert, medium, random, or (cheetah-vel, ant-dir) all. Medium and expert
-    /// locomotion data are slices of per-task SAC learners' episode streams; then `--out` is a
-    /// root holding `streams/` (per-task checkpoints: re-running resumes) and one dataset per
-    /// quality (`random/`, `medium/`, `expert/`).
-    #[arg(long, default_value = "expert")]
-    quality: String,
+    /// Data quality; `all` for cheetah-vel and ant-dir. Medium and expert locomotion data are
+    /// slices of SAC learners' episode streams; then `--out` is a root holding `streams/`
+    /// (checkpoints: re-running resumes) and one dataset per quality (`random/`, `medium/`,
+    /// `expert/`).
+    #[arg(long, value_enum, default_value_t = GenQuality::Expert)]
+    quality: GenQuality,
     /// SAC preset for locomotion medium/expert data: default (CleanRL SAC; per-task mode 100k
     /// steps per task, multi-task mode 25k) or quick (seconds; for tests).
-    #[arg(long, default_value = "default")]
+    #[arg(long, default_value = "default", value_parser = SacGenConfig::PRESETS)]
     preset: String,
     /// How SAC learners share the tasks: multi-task (goal-conditioned learners, the task
     /// parameter appended to the observation; see --learners) or per-task (one single-task
     /// learner per task, as the references' data were made).
-    #[arg(long, default_value = "multi-task")]
+    #[arg(long, default_value = "multi-task", value_parser = SacGenConfig::MODES)]
     sac_mode: String,
     /// Goal-conditioned learners in multi-task mode, each over every N-th task. A setting, not
     /// a thread count: the data depend on it.
@@ -58,42 +58,60 @@ pub struct GenArgs {
     /// Reward variant: sparse or dense (maze2d), dense or delayed (cheetah-vel, ant-dir: the
     /// episode's return at its last step, zero elsewhere; SAC still learns from the dense
     /// reward); default: the problem's own.
-    #[arg(long)]
-    reward: Option<String>,
+    #[arg(long, value_enum)]
+    reward: Option<RewardVariant>,
     /// How episodes end: success (the first success ends it; the default for Meta-World, as
     /// the paper author's copy does) or time-limit; default: the problem's own. Evaluation
     /// follows the dataset's choice.
-    #[arg(long)]
+    #[arg(long, value_enum)]
     episode_end: Option<EpisodeEnd>,
     /// Output dataset directory (replaced atomically if it holds a dataset).
     #[arg(long)]
     out: PathBuf,
 }
 
-/// Parses a reward variant name.
-pub fn parse_reward(s: &str) -> anyhow::Result<RewardVariant> {
-    match s {
-        "sparse" => Ok(RewardVariant::Sparse),
-        "dense" => Ok(RewardVariant::Dense),
-        "delayed" => Ok(RewardVariant::Delayed),
-        other => {
-            anyhow::bail!("unknown reward variant '{other}' (known: sparse, dense, delayed)")
+/// `--quality`: one of the paper's three, or all three of a SAC stream.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum GenQuality {
+    /// The problem's expert: scripted, or the last window of a SAC stream.
+    Expert,
+    /// The window of a SAC stream half-way between random and expert.
+    Medium,
+    /// Uniform-random actions.
+    Random,
+    /// Random, medium and expert from one set of SAC streams (cheetah-vel, ant-dir).
+    All,
+}
+
+impl GenQuality {
+    /// The qualities asked for.
+    fn qualities(self) -> Vec<Quality> {
+        match self {
+            GenQuality::Expert => vec![Quality::Expert],
+            GenQuality::Medium => vec![Quality::Medium],
+            GenQuality::Random => vec![Quality::Random],
+            GenQuality::All => vec![Quality::Random, Quality::Medium, Quality::Expert],
         }
     }
 }
 
 /// Whether `--quality` on `env` asks for SAC learner data.
-fn uses_sac(env: &str, quality: &str) -> anyhow::Result<bool> {
-    Ok(learns_with_sac(physics_envs::problem(env)?.spec()) && quality != "random")
+fn uses_sac(env: &str, quality: GenQuality) -> anyhow::Result<bool> {
+    Ok(learns_with_sac(physics_envs::problem(env)?.spec()) && quality != GenQuality::Random)
 }
 
 /// Runs the generation and prints a per-task summary.
 pub fn run(args: &GenArgs) -> anyhow::Result<()> {
-    let reward = args.reward.as_deref().map(parse_reward).transpose()?;
-    if uses_sac(&args.env, &args.quality)? {
+    let reward = args.reward;
+    if uses_sac(&args.env, args.quality)? {
         return run_sac(args, reward);
     }
-    let quality: Quality = args.quality.parse()?;
+    let [quality] = args.quality.qualities()[..] else {
+        anyhow::bail!(
+            "--quality all needs a problem whose data come from SAC learners (cheetah-vel, ant-dir); {} has one expert",
+            args.env
+        );
+    };
     let mut cfg = GenConfig::new(&args.env, quality)
         .episodes(args.episodes)
         .prompt_episodes(args.prompt_episodes)
@@ -115,10 +133,7 @@ pub fn run(args: &GenArgs) -> anyhow::Result<()> {
 
 /// SAC medium/expert/all data for a locomotion problem.
 fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> {
-    let qualities = match args.quality.as_str() {
-        "all" => vec![Quality::Random, Quality::Medium, Quality::Expert],
-        q => vec![q.parse()?],
-    };
+    let qualities = args.quality.qualities();
     let mut cfg = SacGenConfig::preset(&args.env, &args.preset, &args.sac_mode, args.learners)?
         .seed(args.seed)
         .checkpoint_every(args.checkpoint_every);

@@ -47,6 +47,11 @@ enum Command {
     Bench(bench::BenchCommand),
 }
 
+/// `--env`'s values: the problem registry's ids, listed by `--help`.
+fn problem_ids() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(physics_envs::PROBLEM_IDS)
+}
+
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {

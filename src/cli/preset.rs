@@ -103,13 +103,19 @@ impl Preset {
         }
     }
 
+    /// The presets' names, as `--preset` takes them.
+    pub const NAMES: [&str; 3] = ["quick", "paper", "smoke"];
+
     /// Looks a preset up by name.
     pub fn named(name: &str) -> anyhow::Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
             "quick" => Ok(Self::quick()),
             "smoke" => Ok(Self::smoke()),
-            other => anyhow::bail!("unknown preset '{other}' (known: quick, paper, smoke)"),
+            other => anyhow::bail!(
+                "unknown preset '{other}' (known: {})",
+                Self::NAMES.join(", ")
+            ),
         }
     }
 }

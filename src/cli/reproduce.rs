@@ -41,25 +41,24 @@ fn paper_methods(problem: &str) -> Vec<Method> {
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
     /// Problem id.
-    #[arg(long = "env")]
+    #[arg(long = "env", value_parser = super::problem_ids())]
     env: String,
     /// quick (minutes), paper (the paper's protocol) or smoke (the end-to-end test's budget).
-    #[arg(long, default_value = "quick")]
+    #[arg(long, default_value = "quick", value_parser = Preset::NAMES)]
     preset: String,
     /// Training seeds, comma separated (default: the preset's).
     #[arg(long, value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
     /// Methods, comma separated (default: those the paper compares on the problem: all five,
     /// on ML10 Task-Learned-DT, Task-DT and Trajectory-DT).
-    #[arg(long, value_delimiter = ',')]
-    methods: Option<Vec<String>>,
+    #[arg(long, value_enum, value_delimiter = ',')]
+    methods: Option<Vec<Method>>,
     /// Learned prompt length L of Task-Learned-DT and Pure-Learned-DT (default: the paper's).
     #[arg(long)]
     prompt_len: Option<usize>,
-    /// An ablation to run instead of the method comparison: `prompt-length` trains
-    /// Task-Learned-DT with L ∈ {0, 3, 15, 30}.
-    #[arg(long)]
-    ablation: Option<String>,
+    /// An ablation to run instead of the method comparison.
+    #[arg(long, value_enum)]
+    ablation: Option<Ablation>,
     /// An existing expert dataset of this problem to study instead of generating one (e.g.
     /// the `expert/` of `mpdt gen --env cheetah-vel --quality all`).
     #[arg(long)]
@@ -79,6 +78,13 @@ pub struct ReproduceArgs {
     /// `maze2d__dt__s1`, or `PROBLEM__report` (which requires every run to have finished).
     #[arg(long)]
     only: Option<String>,
+}
+
+/// `--ablation`: a study that varies one setting instead of comparing the methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Ablation {
+    /// Task-Learned-DT with learned prompt lengths L ∈ {0, 3, 15, 30}.
+    PromptLength,
 }
 
 /// A study's settings, resolved from the arguments.
@@ -110,13 +116,9 @@ impl Study {
         let problem = physics_envs::problem(&args.env)?;
         let name = problem.spec().name.clone();
         let sac = learns_with_sac(problem.spec());
-        let ablation = match args.ablation.as_deref() {
-            None => false,
-            Some("prompt-length") => true,
-            Some(other) => anyhow::bail!("unknown ablation '{other}' (known: prompt-length)"),
-        };
+        let ablation = args.ablation == Some(Ablation::PromptLength);
         let methods: Vec<Method> = match &args.methods {
-            Some(list) => list.iter().map(|m| m.parse()).collect::<Result<_, _>>()?,
+            Some(list) => list.clone(),
             None => paper_methods(&args.env),
         };
         let specs = run_specs(
@@ -169,7 +171,7 @@ impl Study {
     pub fn train_args(&self, spec: &RunSpec) -> TrainArgs {
         let preset = &self.preset;
         TrainArgs {
-            method: spec.method.id().to_string(),
+            method: spec.method,
             prompt_len: spec.prompt_len,
             iters: preset.iterations,
             steps_per_iter: preset.steps_per_iter,

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use data_gen::{Dataset, StateStatsSource};
+use eval::Method;
 use model::{
     AdamWConfig, Checkpoint, DecisionTransformer, EvalHook, ModelConfig, Policy, PromptKind,
     StateStats, TrainConfig, train_with_eval,
@@ -23,9 +24,9 @@ pub struct TrainArgs {
     /// Dataset directory written by `mpdt gen`.
     #[arg(long)]
     pub data: PathBuf,
-    /// dt, task-dt, task-learned-dt, pure-learned-dt or trajectory-dt.
+    /// The prompting method.
     #[arg(long)]
-    pub method: String,
+    pub method: Method,
     /// Learned prompt length L = 3n (task-learned-dt: 0 gives task-dt; default: the paper's).
     #[arg(long)]
     pub prompt_len: Option<usize>,
@@ -69,10 +70,11 @@ pub struct TrainArgs {
     /// Dropout probability.
     #[arg(long, default_value_t = 0.1)]
     pub dropout: f64,
-    /// train-tasks (default; no test-task data reaches training) or all-tasks (the
-    /// reference's `average_state_mean`, which uses test-task states for normalisation).
-    #[arg(long, default_value = "train-tasks")]
-    pub state_stats: String,
+    /// Where the state normalisation comes from: training tasks only (default; no test-task
+    /// data reaches training) or all tasks (the reference's `average_state_mean`, which uses
+    /// test-task states).
+    #[arg(long, value_enum, default_value_t = StateStatsSource::TrainTasks)]
+    pub state_stats: StateStatsSource,
     /// Write a checkpoint every this many iterations.
     #[arg(long, default_value_t = 100)]
     pub checkpoint_every: u64,
@@ -118,34 +120,23 @@ pub fn load_run_config(run: &Path) -> anyhow::Result<RunConfig> {
     toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-fn parse_stats(s: &str) -> anyhow::Result<StateStatsSource> {
-    match s {
-        "train-tasks" => Ok(StateStatsSource::TrainTasks),
-        "all-tasks" => Ok(StateStatsSource::AllTasks),
-        other => anyhow::bail!("unknown --state-stats '{other}' (known: train-tasks, all-tasks)"),
-    }
-}
-
-/// The prompt variant for a method name and the problem's defaults.
+/// The prompt variant of a method under the problem's defaults.
 pub fn prompt_kind(
-    method: &str,
+    method: Method,
     paper: &PaperDefaults,
     args: &TrainArgs,
 ) -> anyhow::Result<PromptKind> {
     let learned = args.prompt_len.unwrap_or(paper.learned_prompt_len);
     let (j, h) = (paper.trajectory_episodes, paper.trajectory_steps);
     Ok(match method {
-        "dt" => PromptKind::Dt,
-        "task-dt" => PromptKind::TaskDt,
-        "task-learned-dt" => PromptKind::task_learned_from_len(learned)?,
-        "pure-learned-dt" => PromptKind::pure_learned_from_len(learned)?,
-        "trajectory-dt" => PromptKind::TrajectoryDt {
+        Method::Dt => PromptKind::Dt,
+        Method::TaskDt => PromptKind::TaskDt,
+        Method::TaskLearnedDt => PromptKind::task_learned_from_len(learned)?,
+        Method::PureLearnedDt => PromptKind::pure_learned_from_len(learned)?,
+        Method::TrajectoryDt => PromptKind::TrajectoryDt {
             episodes: args.prompt_episodes.unwrap_or(j),
             steps: args.prompt_steps.unwrap_or(h),
         },
-        other => anyhow::bail!(
-            "unknown method '{other}' (known: dt, task-dt, task-learned-dt, pure-learned-dt, trajectory-dt)"
-        ),
     })
 }
 
@@ -171,7 +162,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     let problem = physics_envs::problem(&m.problem)?;
     let spec = problem.spec();
     m.check_physics(spec, dataset.dir())?;
-    let prompt = prompt_kind(&args.method, &spec.paper, args)?;
+    let prompt = prompt_kind(args.method, &spec.paper, args)?;
     let model = ModelConfig::new(m.obs_dim, m.act_dim, m.task_dim)
         .hidden(args.hidden)
         .layers(args.layers)
@@ -202,7 +193,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
     Ok(RunConfig {
         data: args.data.clone(),
         problem: m.problem.clone(),
-        state_stats: parse_stats(&args.state_stats)?,
+        state_stats: args.state_stats,
         eval_every: args.eval_every,
         eval_episodes: args.eval_episodes,
         train,
@@ -331,7 +322,7 @@ mod tests {
         generate(&cfg, &data, &ProgressBar::hidden()).unwrap();
         let dataset = Dataset::open(&data).unwrap();
         let args = TrainArgs {
-            method: "task-learned-dt".into(),
+            method: Method::TaskLearnedDt,
             ..TrainArgs::defaults(data.clone(), root.path().join("run"))
         };
         let config = run_config(&args, &dataset).unwrap();

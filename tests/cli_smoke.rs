@@ -335,6 +335,27 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
         "invalid value 'huge' for '--preset <PRESET>'",
     );
 
+    // A run evaluates without its dataset, from the copy it keeps (Trajectory-DT: with the
+    // prompt sets), wherever it is moved.
+    let prompted = root.path().join("prompted");
+    let mut args = tiny("1");
+    args[4] = "trajectory-dt";
+    *args.last_mut().unwrap() = prompted.to_str().unwrap();
+    let ok = mpdt(&args);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let away = root.path().join("away");
+    std::fs::rename(&data, &away).unwrap();
+    for run in [&run, &prompted] {
+        let moved = root.path().join("moved");
+        std::fs::rename(run, &moved).unwrap();
+        let ok = mpdt(&["eval", "--run", moved.to_str().unwrap(), "--episodes", "1"]);
+        assert!(ok.status.success(), "{}", stderr(&ok));
+        std::fs::rename(&moved, run).unwrap();
+    }
+    assert!(prompted.join("eval-data/task_01_prompt.npz").exists());
+    assert!(!run.join("eval-data/task_01_prompt.npz").exists());
+    std::fs::rename(&away, &data).unwrap();
+
     // data simulated with another physics revision are refused by name, with the way out
     let path = data.join("manifest.json");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -344,7 +365,7 @@ fn train_eval_and_reproduce_refuse_bad_input_in_one_line() {
     manifest["physics_revision"] = "maze2d-s0-000000000000".into();
     std::fs::write(&path, manifest.to_string()).unwrap();
     fails_with_one_line(
-        &["eval", "--run", r, "--split", "test", "--episodes", "1"],
+        &["eval", "--run", r, "--data", d, "--episodes", "1"],
         &format!("physics revision maze2d-s0-000000000000, this build simulates {current}"),
     );
     fails_with_one_line(&tiny("1"), "regenerate the data");

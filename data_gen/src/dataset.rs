@@ -260,4 +260,28 @@ impl Dataset {
         let r = self.record(index)?;
         self.load(&r.prompt_file, &r.prompt_sha256, r.prompt_episodes)
     }
+
+    /// Copies what an evaluation reads into `dir`, atomically: the manifest (tasks, splits,
+    /// score references, episode end) and, `with_prompts`, every task's prompt set, each
+    /// checked against its sha256 first. The copy opens as a [`Dataset`] whose training files
+    /// are absent: it evaluates a run, it does not train one.
+    pub fn copy_for_evaluation(&self, dir: &Path, with_prompts: bool) -> Result<(), DataError> {
+        let staging = Staging::new(dir)?;
+        if with_prompts {
+            for r in &self.manifest.tasks {
+                let path = self.dir.join(&r.prompt_file);
+                let bytes = fs::read(&path).map_err(DataError::io(&path))?;
+                let actual = staging.write(&r.prompt_file, &bytes)?;
+                if actual != r.prompt_sha256 {
+                    return Err(DataError::Checksum {
+                        path,
+                        expected: r.prompt_sha256.clone(),
+                        actual,
+                    });
+                }
+            }
+        }
+        staging.commit(&self.manifest)?;
+        Ok(())
+    }
 }

@@ -429,6 +429,7 @@ pub(crate) fn manifest(
         tasks,
         wall_seconds: None,
         physics_revision: Some(spec.physics_revision.clone()),
+        build_commit: Some(crate::BUILD_COMMIT.to_string()),
     }
 }
 
@@ -621,6 +622,10 @@ mod tests {
 
         let report = generate(&cfg, &resumed, &ProgressBar::hidden()).unwrap();
         assert_eq!(report.resumed_tasks, 2, "tasks 0 and 2; 1 was damaged");
+        assert_eq!(
+            report.manifest.build_commit.as_deref(),
+            Some(crate::BUILD_COMMIT)
+        );
         let file = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
         assert_eq!(file(&resumed, "task_00.npz"), reused);
         assert_ne!(file(&whole, "task_00.npz"), reused);

@@ -22,6 +22,10 @@ pub mod sac_streams;
 pub mod summary;
 pub mod training;
 
+/// The git commit (short hash) the workspace was built from, or `unknown` outside a git
+/// checkout: recorded in every manifest, run configuration and study report.
+pub const BUILD_COMMIT: &str = env!("MPDT_GIT_COMMIT");
+
 pub use dataset::Dataset;
 pub use episode::{Episode, TaskArrays};
 pub use error::DataError;

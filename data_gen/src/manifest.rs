@@ -97,6 +97,10 @@ pub struct Manifest {
     /// (`physics_envs::revision`); absent in manifests written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physics_revision: Option<String>,
+    /// The git commit of the build that wrote it ([`crate::BUILD_COMMIT`]); absent in
+    /// manifests written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub build_commit: Option<String>,
 }
 
 impl Manifest {

@@ -11,7 +11,7 @@ use eval::{EvalResults, EvalTask, RolloutConfig, RolloutOutput, ScoreRefs, rollo
 use model::{Policy, TaskData};
 use physics_envs::{EnvOptions, Split};
 
-use super::train::load_run_config;
+use super::train::{eval_data_path, load_run_config};
 
 /// Options of `mpdt eval`.
 #[derive(Debug, Args)]
@@ -19,6 +19,10 @@ pub struct EvalArgs {
     /// Run directory written by `mpdt train`.
     #[arg(long)]
     run: PathBuf,
+    /// The dataset to read the tasks, score references and prompts from (default: the run's
+    /// own copy in `RUN/eval-data`, else the dataset it was trained on).
+    #[arg(long)]
+    data: Option<PathBuf>,
     /// The tasks: test (unseen, zero-shot) or train (seen).
     #[arg(long, value_enum, default_value_t = Split::Test)]
     split: Split,
@@ -161,7 +165,13 @@ pub fn print_table(results: &EvalResults) {
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let split = args.split;
     let config = load_run_config(&args.run)?;
-    let dataset = Dataset::open(&config.data)?;
+    let kept = eval_data_path(&args.run);
+    let data = match &args.data {
+        Some(dir) => dir.clone(),
+        None if kept.join(data_gen::dataset::MANIFEST).exists() => kept,
+        None => config.data.clone(),
+    };
+    let dataset = Dataset::open(&data)?;
     // `mpdt train` checked it when the run started; the data may have been regenerated since
     let spec = physics_envs::problem(&config.problem)?;
     dataset

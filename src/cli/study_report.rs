@@ -74,7 +74,7 @@ pub struct StudyReport<'a> {
 pub fn versions() -> Vec<(String, String)> {
     vec![
         ("mpdt".into(), env!("CARGO_PKG_VERSION").into()),
-        ("git commit (build)".into(), env!("MPDT_GIT_COMMIT").into()),
+        ("git commit (build)".into(), data_gen::BUILD_COMMIT.into()),
     ]
 }
 
@@ -223,7 +223,7 @@ impl<'a> StudyReport<'a> {
             ablation: study.ablation,
             curves: curves_stem.to_string(),
             wall_seconds: stages.values().sum(),
-            commit: env!("MPDT_GIT_COMMIT").to_string(),
+            commit: data_gen::BUILD_COMMIT.to_string(),
         };
         eval::io::save_json(&StudyInfo::path(out), &info)?;
         for (k, v) in versions() {

@@ -105,6 +105,10 @@ pub struct RunConfig {
     pub eval_episodes: usize,
     /// The trainer's configuration.
     pub train: TrainConfig,
+    /// The git commit of the build that started the run ([`data_gen::BUILD_COMMIT`]; absent
+    /// in runs started before it was recorded). A resumed run keeps it; it is not a setting.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub build_commit: Option<String>,
 }
 
 /// The run's configuration file.
@@ -197,6 +201,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
         eval_every: args.eval_every,
         eval_episodes: args.eval_episodes,
         train,
+        build_commit: Some(data_gen::BUILD_COMMIT.to_string()),
     })
 }
 
@@ -206,8 +211,12 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
     let path = config_path(run);
     if path.exists() {
         let existing = load_run_config(run)?;
+        let settings = RunConfig {
+            build_commit: existing.build_commit.clone(),
+            ..config.clone()
+        };
         anyhow::ensure!(
-            existing == *config,
+            existing == settings,
             "{} was started with different settings; use a new --out or the original options",
             path.display()
         );
@@ -229,11 +238,22 @@ pub fn training_eval_seed(iter: u64) -> u64 {
     derive_seed(TRAINING_EVAL_SEED, &[iter])
 }
 
+/// `RUN/eval-data`: the dataset's manifest and (Trajectory-DT) prompt sets, copied when the
+/// run starts, so `mpdt eval --run RUN` works wherever the run directory is moved.
+pub fn eval_data_path(run: &Path) -> PathBuf {
+    run.join("eval-data")
+}
+
 /// Trains (or resumes) the run in `out` described by `config`, evaluating on the test split
 /// every `config.eval_every` iterations.
 pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
     prepare_run_dir(out, config)?;
     let dataset = Dataset::open(&config.data)?;
+    let kept = eval_data_path(out);
+    if !kept.join(data_gen::dataset::MANIFEST).exists() {
+        let prompts = config.train.model.prompt.prompt_steps() > 0;
+        dataset.copy_for_evaluation(&kept, prompts)?;
+    }
     let (tasks, stats) = dataset.training_set(config.state_stats)?;
     let hook = if config.eval_every > 0 {
         let trajectory = config.train.model.prompt.prompt_steps() > 0;
@@ -329,7 +349,22 @@ mod tests {
         let run = root.path().join("run");
         prepare_run_dir(&run, &config).unwrap();
         assert_eq!(load_run_config(&run).unwrap(), config);
+        assert_eq!(config.build_commit.as_deref(), Some(data_gen::BUILD_COMMIT));
         let text = std::fs::read(config_path(&run)).unwrap();
+
+        // Another build resumes the run and the file keeps the commit that started it; other
+        // settings are refused.
+        let other_build = RunConfig {
+            build_commit: Some("0000000".into()),
+            ..config.clone()
+        };
+        prepare_run_dir(&run, &other_build).unwrap();
+        assert_eq!(std::fs::read(config_path(&run)).unwrap(), text);
+        let other_seed = RunConfig {
+            train: config.train.clone().seed(2),
+            ..config.clone()
+        };
+        assert!(prepare_run_dir(&run, &other_seed).is_err());
         Mutator::new(text, 0x70e1).each_case("config.toml", 3000, |_, mutated| {
             std::fs::write(config_path(&run), mutated).unwrap();
             if let Err(e) = load_run_config(&run) {

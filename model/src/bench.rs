@@ -112,7 +112,7 @@ fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64
     let min = times.iter().copied().fold(f64::INFINITY, f64::min);
     let med = median(times);
     BenchRecord {
-        method: cfg.prompt.method().into(),
+        method: cfg.prompt.method().id().into(),
         batch: rows,
         prompt_len: cfg.prompt.prompt_len(),
         kind: kind.into(),

@@ -1,5 +1,6 @@
 //! Model configuration and the prompt variants.
 
+use crate::Method;
 use crate::error::{ModelError, Result};
 use serde::{Deserialize, Serialize};
 
@@ -57,14 +58,14 @@ impl PromptKind {
         Ok(Self::PureLearnedDt { tokens: len / 3 })
     }
 
-    /// CLI method name (`dt`, `task-dt`, `task-learned-dt`, `pure-learned-dt`, `trajectory-dt`).
-    pub fn method(&self) -> &'static str {
+    /// The method this prompt kind is (a learned prompt of length 0 is Task-DT).
+    pub fn method(&self) -> Method {
         match self {
-            Self::Dt => "dt",
-            Self::TaskDt => "task-dt",
-            Self::TaskLearnedDt { .. } => "task-learned-dt",
-            Self::PureLearnedDt { .. } => "pure-learned-dt",
-            Self::TrajectoryDt { .. } => "trajectory-dt",
+            Self::Dt => Method::Dt,
+            Self::TaskDt => Method::TaskDt,
+            Self::TaskLearnedDt { .. } => Method::TaskLearnedDt,
+            Self::PureLearnedDt { .. } => Method::PureLearnedDt,
+            Self::TrajectoryDt { .. } => Method::TrajectoryDt,
         }
     }
 

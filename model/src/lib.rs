@@ -32,6 +32,7 @@ mod error;
 mod layers;
 mod loss;
 mod matmul;
+mod method;
 #[cfg(test)]
 mod model_tests;
 mod params;
@@ -58,6 +59,7 @@ pub use layers::{
     AttnDropout, CausalSelfAttention, Dropout, DropoutKey, Embedding, LN_EPS, LayerNorm, Linear,
     MASK_VALUE, relu_backward, relu_forward,
 };
+pub use method::Method;
 pub use params::{Init, ParamIndex, TensorSpec};
 pub use policy::{Context, Policy};
 pub use sampler::{BatchSampler, SegmentSpec, TRAIN_PAD_ACTION, sample_trajectory_prompt};

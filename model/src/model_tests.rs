@@ -74,7 +74,7 @@ fn whole_model_gradients_match_finite_differences_for_every_prompt_kind() {
         model.backward(&mut ws, &batch, &mut grads, mode);
         assert!(grads.iter().any(|g| *g != 0.0));
         let params = model.params.clone();
-        check_grads_piecewise(kind.method(), &params, &grads, |p| {
+        check_grads_piecewise(kind.method().id(), &params, &grads, |p| {
             model.params.copy_from_slice(p);
             let loss = loss_of(&model, &mut ws, &batch, mode);
             (loss, relu_pattern(&ws))

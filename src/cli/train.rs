@@ -279,7 +279,7 @@ pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
         None
     };
     let total = config.train.iterations;
-    let method = config.train.model.prompt.method();
+    let method = config.train.model.prompt.method().id();
     let progress = bar(total, &format!("{} {method}", out.display()));
     let checkpoint = train_with_eval(&config.train, out, &tasks, &stats, hook, |m| {
         progress.set_position(m.iter);
@@ -313,7 +313,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     let checkpoint = train_run(&config, &args.out)?;
     println!(
         "trained {} for {} iterations ({} steps): {}",
-        config.train.model.prompt.method(),
+        config.train.model.prompt.method().id(),
         checkpoint.iteration,
         checkpoint.step,
         args.out.join("checkpoint.safetensors").display()

@@ -1,12 +1,13 @@
 //! The five methods compared in the paper, with their ids (run names, JSON keys) and display
-//! names (table columns, plot legends).
+//! names (table columns, plot legends): the one registry of methods that the prompt kinds,
+//! evaluation, tables and the command line read.
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::EvalError;
+use crate::ModelError;
 
 /// A prompting scheme of the Decision Transformer (paper §4, Table 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -65,17 +66,16 @@ impl fmt::Display for Method {
 }
 
 impl FromStr for Method {
-    type Err = EvalError;
+    type Err = ModelError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Method::ALL
             .into_iter()
             .find(|m| m.id() == s)
-            .ok_or_else(|| {
-                EvalError::Input(format!(
-                    "unknown method '{s}' (known: {})",
-                    Method::ALL.map(Method::id).join(", ")
-                ))
+            .ok_or_else(|| ModelError::InvalidConfig {
+                field: "method",
+                value: format!("'{s}' (known: {})", Method::ALL.map(Method::id).join(", ")),
+                reason: "not a method of the paper",
             })
     }
 }

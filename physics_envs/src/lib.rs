@@ -28,6 +28,7 @@ pub use error::{EnvError, ProblemError};
 pub use maze_layout::MazeLayout;
 pub use paper_defaults::{DataSource, PaperDefaults};
 pub use problem::{
-    EnvOptions, PROBLEM_IDS, Problem, ProblemSpec, RewardVariant, Split, Task, problem,
+    EnvOptions, PROBLEM_IDS, PROBLEMS, Problem, ProblemEntry, ProblemSpec, RewardVariant, Split,
+    Task, problem,
 };
 pub use vec_env::VecEnv;

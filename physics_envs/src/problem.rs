@@ -15,16 +15,66 @@ use crate::tasks::ml10::Ml10;
 use crate::time_limit::TimeLimit;
 use crate::{Env, ProblemError};
 
-/// The problem ids, in the paper's order of presentation.
-pub const PROBLEM_IDS: [&str; 7] = [
-    "cheetah-vel",
-    "ant-dir",
-    "ml1-reach",
-    "ml1-push",
-    "ml1-pick-place",
-    "ml10",
-    "maze2d",
+/// One entry of the problem registry: an id and how to build the problem. Everything else a
+/// problem declares (dimensions, tasks, splits, the paper's defaults and its data source) comes
+/// from its own task file in `assets/` when it is built.
+#[derive(Clone, Copy)]
+pub struct ProblemEntry {
+    /// Registry id, e.g. `maze2d`.
+    pub id: &'static str,
+    /// Builds the problem from its embedded assets.
+    pub load: fn() -> Result<Box<dyn Problem>, ProblemError>,
+}
+
+/// A loaded problem, boxed for the registry.
+fn boxed<P: Problem + 'static>(
+    p: Result<P, ProblemError>,
+) -> Result<Box<dyn Problem>, ProblemError> {
+    Ok(Box::new(p?))
+}
+
+/// The problem registry, in the paper's order of presentation.
+pub const PROBLEMS: [ProblemEntry; 7] = [
+    ProblemEntry {
+        id: "cheetah-vel",
+        load: || boxed(CheetahVel::load()),
+    },
+    ProblemEntry {
+        id: "ant-dir",
+        load: || boxed(AntDir::load()),
+    },
+    ProblemEntry {
+        id: "ml1-reach",
+        load: || boxed(Ml1::load(Ml1Kind::Reach)),
+    },
+    ProblemEntry {
+        id: "ml1-push",
+        load: || boxed(Ml1::load(Ml1Kind::Push)),
+    },
+    ProblemEntry {
+        id: "ml1-pick-place",
+        load: || boxed(Ml1::load(Ml1Kind::PickPlace)),
+    },
+    ProblemEntry {
+        id: "ml10",
+        load: || boxed(Ml10::load()),
+    },
+    ProblemEntry {
+        id: "maze2d",
+        load: || boxed(Maze2d::load()),
+    },
 ];
+
+/// The registry's ids, in its order.
+pub const PROBLEM_IDS: [&str; PROBLEMS.len()] = {
+    let mut ids = [""; PROBLEMS.len()];
+    let mut i = 0;
+    while i < ids.len() {
+        ids[i] = PROBLEMS[i].id;
+        i += 1;
+    }
+    ids
+};
 
 /// Whether a task is used for training or held out for zero-shot evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -241,21 +291,16 @@ pub trait Problem: Send + Sync {
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError>;
 }
 
-/// Looks a problem up by id.
+/// Looks a problem up by id in [`PROBLEMS`] and builds it.
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
-    match id {
-        "cheetah-vel" => Ok(Box::new(CheetahVel::load()?)),
-        "ant-dir" => Ok(Box::new(AntDir::load()?)),
-        "maze2d" => Ok(Box::new(Maze2d::load()?)),
-        "ml1-reach" => Ok(Box::new(Ml1::load(Ml1Kind::Reach)?)),
-        "ml1-push" => Ok(Box::new(Ml1::load(Ml1Kind::Push)?)),
-        "ml1-pick-place" => Ok(Box::new(Ml1::load(Ml1Kind::PickPlace)?)),
-        "ml10" => Ok(Box::new(Ml10::load()?)),
-        _ => Err(ProblemError::Unknown {
+    let entry = PROBLEMS
+        .iter()
+        .find(|e| e.id == id)
+        .ok_or_else(|| ProblemError::Unknown {
             id: id.to_string(),
             known: PROBLEM_IDS.join(", "),
-        }),
-    }
+        })?;
+    (entry.load)()
 }
 
 #[cfg(test)]

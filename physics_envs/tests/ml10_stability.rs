@@ -8,8 +8,17 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-/// Environment steps per meta-task (10 time-limited episodes of 501 steps).
+/// Environment steps per meta-task in `cargo test` (10 time-limited episodes of 501 steps);
+/// `MPDT_STABILITY_STEPS=100000 cargo test --release -p physics_envs --test ml10_stability --
+/// --nocapture` runs the long version and prints each joint's worst overshoot.
 const STEPS: usize = 5010;
+
+fn steps() -> usize {
+    std::env::var("MPDT_STABILITY_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(STEPS)
+}
 
 /// How far past its limit a joint may be pushed (m or rad). rapier's joint limits give way
 /// under the arm, whose weld is a hard constraint, as MuJoCo's soft limits do under its experts;
@@ -35,7 +44,7 @@ fn random_motion_never_faults_and_keeps_fixtures_in_range() {
         };
         env.reset(0);
         let mut worst = 0.0_f32;
-        for t in 0..STEPS {
+        for t in 0..steps() {
             let action: Vec<f32> = (0..4).map(|_| rng.random_range(-1.0..=1.0)).collect();
             let step = env.step(&action).unwrap();
             assert!(
@@ -64,6 +73,11 @@ fn random_motion_never_faults_and_keeps_fixtures_in_range() {
                 env.reset(0);
             }
         }
+        eprintln!(
+            "{}: {} steps, worst joint overshoot {worst:.4}",
+            kind.id(),
+            steps()
+        );
         assert!(
             worst <= LIMIT_SLACK,
             "{}: a joint went {worst} past its limit",

@@ -216,7 +216,8 @@ impl Dataset {
         &self.manifest
     }
 
-    fn load(&self, file: &str, sha256: &str, episodes: usize) -> Result<TaskArrays, DataError> {
+    /// A file of the dataset, checked against the manifest's sha256.
+    fn read_verified(&self, file: &str, sha256: &str) -> Result<(PathBuf, Vec<u8>), DataError> {
         let path = self.dir.join(file);
         let bytes = fs::read(&path).map_err(DataError::io(&path))?;
         let actual = sha256_hex(&bytes);
@@ -227,6 +228,11 @@ impl Dataset {
                 actual,
             });
         }
+        Ok((path, bytes))
+    }
+
+    fn load(&self, file: &str, sha256: &str, episodes: usize) -> Result<TaskArrays, DataError> {
+        let (path, bytes) = self.read_verified(file, sha256)?;
         let arrays = npz::decode(&bytes, &path)?;
         let data =
             TaskArrays::from_arrays(arrays, self.manifest.obs_dim, self.manifest.act_dim, &path)?;
@@ -269,16 +275,8 @@ impl Dataset {
         let staging = Staging::new(dir)?;
         if with_prompts {
             for r in &self.manifest.tasks {
-                let path = self.dir.join(&r.prompt_file);
-                let bytes = fs::read(&path).map_err(DataError::io(&path))?;
-                let actual = staging.write(&r.prompt_file, &bytes)?;
-                if actual != r.prompt_sha256 {
-                    return Err(DataError::Checksum {
-                        path,
-                        expected: r.prompt_sha256.clone(),
-                        actual,
-                    });
-                }
+                let (_, bytes) = self.read_verified(&r.prompt_file, &r.prompt_sha256)?;
+                staging.write(&r.prompt_file, &bytes)?;
             }
         }
         staging.commit(&self.manifest)?;

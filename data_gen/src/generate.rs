@@ -230,6 +230,24 @@ struct Job {
     episode: usize,
 }
 
+/// Task `task`'s episodes in the order its files are written from: main, prompt, then the
+/// random-reference ones.
+fn task_jobs(task: usize, cfg: &GenConfig) -> impl Iterator<Item = Job> {
+    [
+        (Kind::Main, cfg.episodes),
+        (Kind::Prompt, cfg.prompt_episodes),
+        (Kind::RandomReference, cfg.random_episodes),
+    ]
+    .into_iter()
+    .flat_map(move |(kind, count)| {
+        (0..count).map(move |episode| Job {
+            task,
+            kind,
+            episode,
+        })
+    })
+}
+
 struct Outcome {
     episode: Episode,
     solved: bool,
@@ -479,22 +497,15 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
             .iter()
             .map(|task| FinishedTask::staged(&staging, task.index))
             .collect();
-        resumed_tasks += finished.iter().flatten().count();
-        let mut jobs = Vec::new();
-        for (task, _) in chunk.iter().zip(&finished).filter(|(_, f)| f.is_none()) {
-            for (kind, count) in [
-                (Kind::Main, cfg.episodes),
-                (Kind::Prompt, cfg.prompt_episodes),
-                (Kind::RandomReference, cfg.random_episodes),
-            ] {
-                jobs.extend((0..count).map(|episode| Job {
-                    task: task.index,
-                    kind,
-                    episode,
-                }));
-            }
-        }
-        bar.inc(((chunk.len() - jobs.len() / per_task) * per_task) as u64);
+        let reused = finished.iter().flatten().count();
+        resumed_tasks += reused;
+        bar.inc((reused * per_task) as u64);
+        let jobs: Vec<Job> = chunk
+            .iter()
+            .zip(&finished)
+            .filter(|(_, f)| f.is_none())
+            .flat_map(|(task, _)| task_jobs(task.index, cfg))
+            .collect();
         let outcomes: Vec<Outcome> = jobs
             .par_iter()
             .map(|job| {
@@ -589,31 +600,19 @@ mod tests {
         let (random, _, _) = policy_for(p.as_ref(), Quality::Random).unwrap();
         for task in 0..3 {
             let seed = if task == 0 { 99 } else { cfg.seed };
-            let outcomes: Vec<Outcome> = [
-                (Kind::Main, 2),
-                (Kind::Prompt, 1),
-                (Kind::RandomReference, 1),
-            ]
-            .into_iter()
-            .flat_map(|(kind, n)| {
-                (0..n).map(move |episode| Job {
-                    task,
-                    kind,
-                    episode,
+            let outcomes: Vec<Outcome> = task_jobs(task, &cfg)
+                .map(|job| {
+                    run_job(
+                        p.as_ref(),
+                        EnvOptions::default(),
+                        &factory,
+                        &random,
+                        seed,
+                        &job,
+                    )
+                    .unwrap()
                 })
-            })
-            .map(|job| {
-                run_job(
-                    p.as_ref(),
-                    EnvOptions::default(),
-                    &factory,
-                    &random,
-                    seed,
-                    &job,
-                )
-                .unwrap()
-            })
-            .collect();
+                .collect();
             FinishedTask::write(&staging, spec, &spec.tasks[task], &cfg, &outcomes).unwrap();
         }
         staging.write("task_01.npz", b"half a file").unwrap();

@@ -126,9 +126,6 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
 fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.threads >= 1, "--threads must be at least 1");
     let p = problem(&args.env)?;
-    if let Some(task) = args.task {
-        p.spec().task(task)?;
-    }
     let m = physics_envs::bench::run(
         p.as_ref(),
         args.steps,

@@ -401,6 +401,17 @@ impl Problem for Ml1 {
     }
 }
 
+/// One observation frame: the hand position, the gripper opening, then the meta-task's object
+/// point and quaternion (in the order its `_get_quat_objects` gives).
+pub(crate) fn frame(scene: &SawyerScene, point: Vector, quat: [f32; 4]) -> [f32; FRAME] {
+    let mut f = [0.0; FRAME];
+    f[..3].copy_from_slice(&scene.hand_position().to_array());
+    f[3] = scene.gripper_opening();
+    f[4..7].copy_from_slice(&point.to_array());
+    f[7..11].copy_from_slice(&quat);
+    f
+}
+
 /// Meta-World's 39-d observation: this step's frame, the previous step's, and the goal slot
 /// (zeros: the ML benchmarks hide the goal); `previous` becomes `current`.
 pub(crate) fn observation(current: [f32; FRAME], previous: &mut [f32; FRAME]) -> Vec<f32> {
@@ -527,14 +538,9 @@ impl Ml1Env {
     }
 
     fn current_frame(scene: &SawyerScene) -> [f32; FRAME] {
-        let mut f = [0.0; FRAME];
-        f[..3].copy_from_slice(&scene.hand_position().to_array());
-        f[3] = scene.gripper_opening();
         let puck = scene.object_pose();
-        f[4..7].copy_from_slice(&puck.translation.to_array());
         let q = puck.rotation;
-        f[7..11].copy_from_slice(&[q.x, q.y, q.z, q.w]);
-        f
+        frame(scene, puck.translation, [q.x, q.y, q.z, q.w])
     }
 }
 

@@ -24,7 +24,7 @@ use crate::robots::fixture::FixtureSpec;
 use crate::robots::sawyer::{SawyerModel, SawyerScene};
 use crate::tasks::metaworld_reward::{hamacher_product, tolerance, tolerance_gaussian};
 use crate::tasks::ml1::{
-    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, arm_qpos, observation, sawyer_step,
+    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, arm_qpos, frame, observation, sawyer_step,
 };
 use crate::{Env, EnvError, Privileged, Step};
 
@@ -247,12 +247,7 @@ impl FixtureEnv {
     }
 
     fn current_frame(&self, scene: &SawyerScene) -> [f32; FRAME] {
-        let mut f = [0.0; FRAME];
-        f[..3].copy_from_slice(&scene.hand_position().to_array());
-        f[3] = scene.gripper_opening();
-        f[4..7].copy_from_slice(&self.kind.object(scene).to_array());
-        f[7..11].copy_from_slice(&self.kind.quaternion(scene));
-        f
+        frame(scene, self.kind.object(scene), self.kind.quaternion(scene))
     }
 }
 

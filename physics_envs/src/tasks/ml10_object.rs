@@ -29,7 +29,8 @@ use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, rect_prism_tolerance, sweep_caging, tolerance,
 };
 use crate::tasks::ml1::{
-    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, object_privileged, observation, sawyer_step,
+    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, frame, object_privileged, observation,
+    sawyer_step,
 };
 use crate::{Env, EnvError, Privileged, Step};
 
@@ -244,13 +245,8 @@ impl ObjectEnv {
     }
 
     fn current_frame(&self, scene: &SawyerScene) -> [f32; FRAME] {
-        let mut f = [0.0; FRAME];
-        f[..3].copy_from_slice(&scene.hand_position().to_array());
-        f[3] = scene.gripper_opening();
         let (point, quat) = self.kind.observed(scene, &self.object);
-        f[4..7].copy_from_slice(&point.to_array());
-        f[7..11].copy_from_slice(&quat);
-        f
+        frame(scene, point, quat)
     }
 }
 

@@ -67,7 +67,7 @@ fn run(
 }
 
 /// Meta-World tasks have no reset noise, so one episode per task is every episode of it: every
-/// task must succeed within its episode but the known slow pick-place tasks. Also checks that
+/// task must succeed within its episode (pick-place's 101 steps included). Also checks that
 /// the goal slot is zero in every observation.
 #[test]
 fn scripted_experts_succeed_and_never_see_the_goal() {
@@ -88,14 +88,8 @@ fn scripted_experts_succeed_and_never_see_the_goal() {
             .filter(|(_, f)| f.is_none())
             .map(|(t, _)| *t)
             .collect();
-        // Pick-place episodes are 101 steps in the author's protocol; mpdt's grasp is slower
-        // than MuJoCo's on five tasks (docs/environments/ml1.md, known limitations), none of them a test task.
-        let allowed: &[usize] = match id {
-            "ml1-pick-place" => &[5, 8, 21, 30, 49],
-            _ => &[],
-        };
         assert!(
-            failed.iter().all(|t| allowed.contains(t)),
+            failed.is_empty(),
             "{id}: experts failed on tasks {failed:?}"
         );
         let mut firsts: Vec<usize> = results.iter().filter_map(|(_, f)| *f).collect();

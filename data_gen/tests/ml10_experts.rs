@@ -6,13 +6,6 @@ use physics_envs::tasks::ml10::{MetaTask, Ml10, TASKS_PER_META_TASK};
 use physics_envs::{EnvOptions, Problem};
 use rayon::prelude::*;
 
-/// Ported meta-tasks whose experts do not yet meet the bar on rapier, measured with
-/// `cargo run --release -p data_gen --example ml10_experts`: sweep 17/50 (the released block
-/// lands short of the goal), peg-insert-side 36/50 (the hand rests on the mocap floor 5 mm
-/// higher than MuJoCo's sagging weld holds it, which stalls the policy's descent test); their
-/// calibration is open (docs/environments/ml10.md).
-const UNCALIBRATED: [MetaTask; 2] = [MetaTask::Sweep, MetaTask::PegInsertSide];
-
 /// The first success step of task `k` of meta-task position `m` (the episode ends there), and
 /// whether the goal slot stayed zero.
 fn first_success(p: &Ml10, m: usize, policy: ScriptedTask, k: usize) -> (Option<usize>, bool) {
@@ -41,19 +34,16 @@ fn first_success(p: &Ml10, m: usize, policy: ScriptedTask, k: usize) -> (Option<
     (None, hidden)
 }
 
-/// Every task of a ported meta-task succeeds within its episode, but pick-place's known
-/// slipping grasps. The fixture experts' median first-success step lies within ±30 % of
+/// Every task of every meta-task succeeds within its episode, and the fixture experts' median first-success step lies within ±30 % of
 /// Meta-World's own (MuJoCo medians over ML10(seed = 1) tasks 0-14, v2.0.0 policies:
-/// door-open 82, drawer-close 79, window-open 87, basketball 118 with v2's reset;
+/// door-open 82, drawer-close 79, window-open 87, sweep 86, peg-insert-side 92 (13 of 15
+/// succeed), basketball 118 with v2's reset;
 /// button-press-topdown 66 over ML1(seed = 1) tasks 0-9 of its class); the puck scenes keep ML1's bound of 20-90 steps (mpdt's
 /// push expert is the pick-and-carry variant, ML1-Push's).
 #[test]
-fn ported_meta_task_experts_succeed() {
+fn every_meta_task_expert_succeeds() {
     let p = Ml10::load().unwrap();
     for (m, table) in p.tables().iter().enumerate() {
-        if UNCALIBRATED.contains(&table.kind) {
-            continue;
-        }
         let policy = ScriptedTask::for_meta_task(table.kind);
         let results: Vec<(usize, Option<usize>, bool)> = (0..TASKS_PER_META_TASK)
             .into_par_iter()
@@ -69,14 +59,8 @@ fn ported_meta_task_experts_succeed() {
             .filter(|r| r.1.is_none())
             .map(|r| r.0)
             .collect();
-        // 101-step episodes: the puck slips out of the grasp while it is carried on this one
-        // (assets/sawyer/scene.toml, [solver.ml10-pick-place]).
-        let allowed: &[usize] = match table.kind {
-            MetaTask::PickPlace => &[33],
-            _ => &[],
-        };
         assert!(
-            failed.iter().all(|k| allowed.contains(k)),
+            failed.is_empty(),
             "{id}: experts failed on tasks {failed:?}"
         );
         let mut firsts: Vec<usize> = results.iter().filter_map(|r| r.1).collect();
@@ -89,7 +73,8 @@ fn ported_meta_task_experts_succeed() {
             MetaTask::ButtonPressTopdown => (0.7 * 66.0, 1.3 * 66.0),
             MetaTask::Basketball => (0.7 * 118.0, 1.3 * 118.0),
             MetaTask::WindowOpen => (0.7 * 87.0, 1.3 * 87.0),
-            other => panic!("no MuJoCo reference for {}", other.id()),
+            MetaTask::Sweep => (0.7 * 86.0, 1.3 * 86.0),
+            MetaTask::PegInsertSide => (0.7 * 92.0, 1.3 * 92.0),
         };
         assert!(
             (lo..=hi).contains(&median),

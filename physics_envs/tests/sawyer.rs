@@ -207,8 +207,10 @@ fn folding_fixed_links_keeps_the_dynamics() {
 }
 
 /// A finger moves as its slide joint integrates the actuator force: one env step of closing
-/// from rest equals the solver's semi-implicit steps (damping implicit, one per substep) of
-/// (armature + claw mass)·q̈ = kp·(1 − q) − damping·q̇. The reaction on the hand must not slow it:
+/// from the home state equals the solver's semi-implicit steps (damping implicit, one per
+/// substep) of (armature + claw mass)·q̈ = kp·(1 − q) − damping·q̇, from the finger's velocity
+/// there (the open finger is pressed on its limit, whose push-back no relax pass removes:
+/// 0.01 m/s, worth 38 % of the first step). The reaction on the hand must not slow it:
 /// rapier mis-applies a force on a massless multibody link, and before the fixed links were
 /// folded the reaction sat on the massless `hand` and the first step moved 0.22 mm, not 0.37.
 #[test]
@@ -217,6 +219,7 @@ fn a_finger_integrates_its_actuator_force() {
     let p = model.params();
     let mut scene = model.build([0.0, 0.6, 0.02]);
     let start = scene.finger_qpos()[0];
+    let v0 = scene.finger_qvel()[0];
     scene.step(1.0).unwrap();
     let moved = scene.finger_qpos()[0] - start;
     let (g, physics) = (&p.gripper, &p.physics);
@@ -228,7 +231,7 @@ fn a_finger_integrates_its_actuator_force() {
         .1;
     let inertia = g.armature + claw.mass();
     let dt = physics.timestep / physics.solver_iterations as f32;
-    let (mut q, mut v) = (start, 0.0f32);
+    let (mut q, mut v) = (start, v0);
     for _ in 0..physics.solver_iterations {
         v = (v + dt * g.kp * (1.0 - q) / inertia) / (1.0 + dt * g.damping / inertia);
         q += dt * v;

@@ -61,6 +61,9 @@ pub struct ScenePhysics {
     pub contact_hz: f32,
     /// Contact spring damping ratio.
     pub contact_damping_ratio: f32,
+    /// rapier's unbiased relax passes per substep (`num_internal_stabilization_iterations`):
+    /// 0 keeps the momentum the weld and the grasp give a carried object.
+    pub stabilization_iterations: usize,
 }
 
 /// `[arm]`: the seven hinges.
@@ -83,6 +86,9 @@ pub struct MocapParams {
     pub weld_hz: f32,
     /// Weld spring damping ratio.
     pub weld_damping_ratio: f32,
+    /// The hand's rest offset from the mocap (world frame, m): the sag MuJoCo's soft weld
+    /// leaves under gravity, which rapier's hard weld does not.
+    pub weld_offset: [f32; 3],
     /// Metres of mocap motion per unit of action per env step.
     pub action_scale: f32,
     /// Lower bound of the mocap position.
@@ -449,6 +455,9 @@ impl SawyerModel {
         world.integration_parameters.dt = p.physics.timestep;
         world.integration_parameters.num_solver_iterations = p.physics.solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations = p.physics.pgs_iterations;
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = p.physics.stabilization_iterations;
         let contact =
             SpringCoefficients::new(p.physics.contact_hz, p.physics.contact_damping_ratio);
         world.integration_parameters.contact_softness = contact;
@@ -589,11 +598,18 @@ impl SawyerModel {
         let [w, x, y, z] = p.mocap.quat;
         let rotation = Rotation::from_xyzw(x, y, z, w).normalize();
         let hand_pose = *world.bodies[hand.body].position() * hand.offset;
-        let mocap = world.bodies.insert(
-            RigidBodyBuilder::kinematic_position_based()
-                .pose(Pose::from_parts(hand_pose.translation, rotation)),
-        );
+        // The mocap starts where the weld already holds the hand, so a new scene is at rest.
+        let mocap = world
+            .bodies
+            .insert(
+                RigidBodyBuilder::kinematic_position_based().pose(Pose::from_parts(
+                    hand_pose.translation - vec3(p.mocap.weld_offset),
+                    rotation,
+                )),
+            );
+        let sag = rotation.inverse() * vec3(p.mocap.weld_offset);
         let weld = FixedJointBuilder::new()
+            .local_frame1(Pose::from_translation(sag))
             .local_frame2(hand.offset)
             .softness(SpringCoefficients::new(
                 p.mocap.weld_hz,
@@ -843,6 +859,14 @@ impl SawyerScene {
     pub fn finger_qpos(&self) -> [f32; 2] {
         let mb = self.world.robot(self.multibody);
         self.fingers.map(|(link, _)| free_coord(mb, link))
+    }
+
+    /// The finger slide velocities (m/s): right, left.
+    pub fn finger_qvel(&self) -> [f32; 2] {
+        let mb = self.world.robot(self.multibody);
+        self.fingers.map(|(link, _)| {
+            mb.generalized_velocity()[mb.link(link).expect("robot link").assembly_id()]
+        })
     }
 
     /// The world pose of a rigid body of the scene.

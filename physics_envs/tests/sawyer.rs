@@ -209,8 +209,8 @@ fn folding_fixed_links_keeps_the_dynamics() {
 /// A finger moves as its slide joint integrates the actuator force: one env step of closing
 /// from the home state equals the solver's semi-implicit steps (damping implicit, one per
 /// substep) of (armature + claw mass)·q̈ = kp·(1 − q) − damping·q̇, from the finger's velocity
-/// there (the open finger is pressed on its limit, whose push-back no relax pass removes:
-/// 0.01 m/s, worth 38 % of the first step). The reaction on the hand must not slow it:
+/// there, within 3 %: the open finger rests pressed into its soft open limit
+/// (`[gripper] limit_hz`), whose push-back the integration leaves out (1.2 % at 20 Hz). The reaction on the hand must not slow it:
 /// rapier mis-applies a force on a massless multibody link, and before the fixed links were
 /// folded the reaction sat on the massless `hand` and the first step moved 0.22 mm, not 0.37.
 #[test]
@@ -238,7 +238,7 @@ fn a_finger_integrates_its_actuator_force() {
     }
     let expected = q - start;
     assert!(
-        (moved - expected).abs() < 0.01 * expected,
+        (moved - expected).abs() < 0.03 * expected,
         "the right finger moved {moved:.3e} m in one step, its joint integrates {expected:.3e}"
     );
 }

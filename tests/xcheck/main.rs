@@ -1,13 +1,15 @@
 //! The cross-check against MuJoCo and PyTorch: `cargo test --features xcheck --test xcheck`.
 //!
-//! The same MJCF and URDF files from `assets/` run in mpdt (rapier) and in MuJoCo, mpdt's ML1
-//! rewards and experts meet Meta-World's own envs and scripted policies on the same task
-//! positions, and the same DT weights and batch run in mpdt's model and in a PyTorch reference
-//! (the Python side in this folder, in a venv the harness installs itself). Every comparison is a row of
+//! The same MJCF and URDF files from `assets/` run in mpdt (rapier) and in MuJoCo, mpdt's
+//! Meta-World rewards and experts meet Meta-World's own envs and scripted policies on the same
+//! task positions (ML1's three problems and the seven meta-tasks ML10 adds), and the same DT
+//! weights and batch run in mpdt's model and in a PyTorch reference (the Python side in this
+//! folder, in a venv the harness installs itself). Every comparison is a row of
 //! `target/xcheck/report.md` with mpdt's value, the reference's and the tolerance; rows without
 //! a tolerance are reported, not asserted. The test fails after writing the report if an
 //! asserted row is out of tolerance.
 
+mod ml10;
 mod python;
 mod sawyer;
 
@@ -19,6 +21,7 @@ use model::{
     Scalar, StateStats, TrainConfig, Workspace, synthetic_batch,
 };
 use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
+use physics_envs::tasks::ml10::Ml10;
 use physics_envs::tasks::{ant_dir::AntDir, cheetah_vel::CheetahVel};
 use physics_envs::{Env, EnvOptions, Problem};
 use rand::{Rng, SeedableRng};
@@ -669,6 +672,8 @@ fn main_checks() -> Report {
     sawyer::check_model(&mut report, ml1[0].model());
     check_rewards(&mut report, &cheetah, &ant);
     sawyer::check_rewards(&mut report, &ml1);
+    let ml10 = Ml10::load().unwrap();
+    ml10::check_rewards(&mut report, &ml10);
     let mut cheetah_nominal = cheetah.task_env(0).unwrap();
     cheetah_nominal.set_state(&cheetah.model().qpos0(), &vec![0.0; cheetah.model().nv()]);
     let mut ant_nominal = ant.task_env(0).unwrap();
@@ -701,6 +706,7 @@ fn main_checks() -> Report {
     );
     sawyer::check_dynamics(&mut report, &ml1);
     sawyer::check_experts(&mut report, &ml1);
+    ml10::check_experts(&mut report, &ml10);
     check_datasets(&mut report);
     check_dt_parity(&mut report);
     report

@@ -2,11 +2,12 @@
 
 Usage: python metaworld_side.py JOB.json OUT.json
 
-Each job names a Meta-World v3 env ("env": reach-v3, push-v3 or pick-place-v3) and a list of
-tasks ("tasks": [obj x, y, z, goal x, y, z] each, mpdt's assets/ml1/tasks.toml). A task is set
-as Meta-World's own ML1 tasks are, through env.set_task with the 6-d rand_vec frozen, but with
-the goal visible (partially_observable False) because the scripted policies read it from
-obs[36:39]. Every episode runs Meta-World's scripted policy for the env.
+Each job names a Meta-World v3 env ("env": reach-v3, push-v3, pick-place-v3 or one of ML10's
+other seven training classes) and a list of tasks ("tasks": each the frozen rand_vec of
+mpdt's assets/ml1/tasks.toml or assets/ml10/tasks.toml). A task is set as Meta-World's own
+tasks are, through env.set_task with the rand_vec frozen, but with the goal visible
+(partially_observable False) because the scripted policies read it from obs[36:39]. Every
+episode runs Meta-World's scripted policy for the env.
 
 Jobs (the "kind" field):
   rewards  -- "steps" steps per task; per episode what the reset recorded (init_tcp, the pads'
@@ -15,7 +16,11 @@ Jobs (the "kind" field):
               init_right_pad as they read at that step, obs[3], the action) with Meta-World's
               reward and success. init_left_pad / init_right_pad are get_body_com's return
               values, views of MjData.xpos: they follow the pads, so the step's values are what
-              pick-place's caging reward actually reads, not the pads' positions at reset
+              pick-place's caging reward actually reads, not the pads' positions at reset.
+              Also per step the hand (obs[0:3]), the live _target_pos, the fixture joint's
+              qpos (0 without one) and peg-insert-side's head and collision-box sites; per
+              episode window-open's window_handle_pos_init, button-press-topdown's
+              _obj_to_target_init and peg-insert-side's peg_head_pos_init
   experts  -- up to 500 steps per task, stopping at the first success: the 1-based step of the
               first success, or null
   actions  -- open-loop action sequences ("sequences") on the first task, each from a fresh
@@ -45,7 +50,37 @@ def policy_for(env_name):
         "reach-v3": policies.SawyerReachV3Policy,
         "push-v3": policies.SawyerPushV3Policy,
         "pick-place-v3": policies.SawyerPickPlaceV3Policy,
+        "door-open-v3": policies.SawyerDoorOpenV3Policy,
+        "drawer-close-v3": policies.SawyerDrawerCloseV3Policy,
+        "button-press-topdown-v3": policies.SawyerButtonPressTopdownV3Policy,
+        "peg-insert-side-v3": policies.SawyerPegInsertionSideV3Policy,
+        "window-open-v3": policies.SawyerWindowOpenV3Policy,
+        "sweep-v3": policies.SawyerSweepV3Policy,
+        "basketball-v3": policies.SawyerBasketballV3Policy,
     }[env_name]()
+
+
+# The fixture joint each reward reads.
+JOINTS = {
+    "door-open-v3": "doorjoint",
+    "drawer-close-v3": "goal_slidey",
+    "button-press-topdown-v3": "btnbox_joint",
+    "window-open-v3": "window_slide",
+}
+
+# peg-insert-side's head and the corners (zero, one) of its two collision boxes, in the order
+# mpdt's reward takes them.
+PEG_SITES = [
+    "pegHead",
+    "bottom_right_corner_collision_box_1",
+    "top_left_corner_collision_box_1",
+    "bottom_right_corner_collision_box_2",
+    "top_left_corner_collision_box_2",
+]
+
+# reset_model redraws a 6-d vector while its two xy points are closer than this, which with a
+# frozen vector would never end.
+REDRAW_BELOW = {"peg-insert-side-v3": 0.1}
 
 
 def set_task(env, env_name, rand_vec):
@@ -53,10 +88,9 @@ def set_task(env, env_name, rand_vec):
     from metaworld.types import Task
 
     rand_vec = np.asarray(rand_vec, dtype=np.float64)
-    # reset_model redraws the frozen vector while the object-goal xy distance is below 0.15,
-    # which with a frozen vector would never end.
-    if np.linalg.norm(rand_vec[:2] - rand_vec[3:5]) < 0.15:
-        raise ValueError(f"task {rand_vec.tolist()}: object-goal xy distance below 0.15")
+    below = REDRAW_BELOW.get(env_name, 0.15)
+    if len(rand_vec) == 6 and np.linalg.norm(rand_vec[:2] - rand_vec[3:5]) < below:
+        raise ValueError(f"task {rand_vec.tolist()}: its two xy points are closer than {below}")
     data = {"env_cls": type(env), "rand_vec": rand_vec, "partially_observable": False}
     env.set_task(Task(env_name=env_name, data=pickle.dumps(data)))
 
@@ -65,7 +99,7 @@ def vec(x):
     return np.asarray(x, dtype=np.float64).tolist()
 
 
-def run_episode(env, policy, steps, stop_at_success, record):
+def run_episode(env, env_name, policy, steps, stop_at_success, record):
     """One scripted episode of the env's current task: its first-success step and, if
     `record`, what the rewards read."""
     obs, _ = env.reset()
@@ -75,9 +109,14 @@ def run_episode(env, policy, steps, stop_at_success, record):
         "obj_init": vec(env.obj_init_pos),
         "target": vec(env._target_pos),
         "hand_init": vec(env.hand_init_pos),
+        "handle_init": vec(getattr(env, "window_handle_pos_init", np.zeros(3))),
+        "press_depth": float(getattr(env, "_obj_to_target_init", 0.0)),
+        "peg_head_init": vec(getattr(env, "peg_head_pos_init", np.zeros(3))),
         "steps": [],
         "first_success": None,
     }
+    joint = JOINTS.get(env_name)
+    sites = PEG_SITES if env_name == "peg-insert-side-v3" else []
     for t in range(steps):
         action = policy.get_action(obs)
         obs, reward, _, _, info = env.step(action)
@@ -92,6 +131,10 @@ def run_episode(env, policy, steps, stop_at_success, record):
                 "action": vec(action),
                 "reward": float(reward),
                 "success": success,
+                "hand": vec(obs[0:3]),
+                "target": vec(env._target_pos),
+                "q": float(env.data.joint(joint).qpos[0]) if joint else 0.0,
+                "sites": [vec(env._get_site_pos(n)) for n in sites],
             })
         if success and episode["first_success"] is None:
             episode["first_success"] = t + 1
@@ -109,7 +152,7 @@ def episodes(job, steps, stop_at_success, record):
     out = []
     for task in job["tasks"]:
         set_task(env, job["env"], task)
-        out.append(run_episode(env, policy, steps, stop_at_success, record))
+        out.append(run_episode(env, job["env"], policy, steps, stop_at_success, record))
     env.close()
     return out
 

@@ -314,11 +314,10 @@ fn reward_input(x: &[f32]) -> RewardInput {
     }
 }
 
-/// How far rounding the inputs to f32 can move mpdt's reward at `x`: the sum over the inputs of
+/// How far rounding the inputs to f32 can move a reward at `x`: the sum over the inputs of
 /// the reward's change when that input moves by one f32 ulp (twice the rounding error). Large
 /// where a small caging margin makes the reward steep, and where an input sits on a threshold.
-fn rounding_sensitivity(kind: Ml1Kind, x: &[f32]) -> f64 {
-    let reward = |x: &[f32]| f64::from(kind.evaluate(&reward_input(x)).reward);
+pub fn rounding_sensitivity(x: &[f32], reward: impl Fn(&[f32]) -> f64) -> f64 {
     let r = reward(x);
     (0..x.len())
         .map(|k| {
@@ -369,7 +368,8 @@ pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
                 let x = flat_inputs(episode, step, &step["pads_init"]);
                 let ours = kind.evaluate(&reward_input(&x));
                 let d = (f64::from(ours.reward) - theirs).abs();
-                let allowance = rounding_sensitivity(kind, &x);
+                let allowance =
+                    rounding_sensitivity(&x, |x| f64::from(kind.evaluate(&reward_input(x)).reward));
                 worst = worst.max(d);
                 within &= d <= TOL + allowance;
                 if allowance > TOL {
@@ -420,7 +420,7 @@ pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
 
 /// The 1-based step of the first success of mpdt's scripted expert on `task`, if any within
 /// the episode.
-fn first_success(problem: &Ml1, task: usize, expert: ScriptedTask) -> Option<usize> {
+pub fn first_success(problem: &impl Problem, task: usize, expert: ScriptedTask) -> Option<usize> {
     let mut env = problem
         .make_env(task, EnvOptions::default())
         .expect("task exists");
@@ -441,7 +441,7 @@ fn first_success(problem: &Ml1, task: usize, expert: ScriptedTask) -> Option<usi
 
 /// "median (min–max)" of the first-success steps (one per task, `None` if unsolved), and the
 /// unsolved tasks if any.
-fn steps_summary(firsts: &[Option<usize>]) -> String {
+pub fn steps_summary(firsts: &[Option<usize>]) -> String {
     let mut s: Vec<usize> = firsts.iter().flatten().copied().collect();
     s.sort_unstable();
     let unsolved: Vec<usize> = (0..firsts.len()).filter(|&t| firsts[t].is_none()).collect();
@@ -467,35 +467,46 @@ pub fn check_experts(report: &mut Report, problems: &[Ml1]) {
             &json!({"kind": "experts", "env": env_name,
                     "tasks": (0..n).map(|t| rand_vec(problem, t)).collect::<Vec<_>>()}),
         );
-        let theirs: Vec<Option<usize>> = answer["first_success"]
-            .as_array()
-            .expect("first-success steps")
-            .iter()
-            .map(|v| v.as_u64().map(|s| s as usize))
-            .collect();
-        let solved = |f: &[Option<usize>]| f.iter().flatten().count();
-        let min = (95 * n).div_ceil(100);
-        report.asserted(
-            "4 experts",
-            format!(
-                "{}: tasks the scripted expert solves (success at any step within 500), of {n}; mpdt on rapier, Meta-World's policy on {env_name}",
-                kind.id()
-            ),
-            solved(&ours).to_string(),
-            solved(&theirs).to_string(),
-            format!("mpdt ≥ {min}"),
-            solved(&ours) >= min,
-        );
-        report.side_by_side(
-            "4 experts",
-            format!(
-                "{}: first-success step (1-based), median (min–max)",
-                kind.id()
-            ),
-            steps_summary(&ours),
-            steps_summary(&theirs),
-        );
+        expert_rows(report, kind.id(), env_name, &ours, &answer);
     }
+}
+
+/// The check-4 rows of one problem: the tasks each side's expert solves (Meta-World's from an
+/// `experts` job's `answer`), asserted for mpdt at 95 % of the tasks, and the first-success
+/// steps side by side.
+pub fn expert_rows(
+    report: &mut Report,
+    id: &str,
+    env_name: &str,
+    ours: &[Option<usize>],
+    answer: &Value,
+) {
+    let theirs: Vec<Option<usize>> = answer["first_success"]
+        .as_array()
+        .expect("first-success steps")
+        .iter()
+        .map(|v| v.as_u64().map(|s| s as usize))
+        .collect();
+    let theirs = theirs.as_slice();
+    let n = ours.len();
+    let solved = |f: &[Option<usize>]| f.iter().flatten().count();
+    let min = (95 * n).div_ceil(100);
+    report.asserted(
+        "4 experts",
+        format!(
+            "{id}: tasks the scripted expert solves (success at any step within 500), of {n}; mpdt on rapier, Meta-World's policy on {env_name}"
+        ),
+        solved(ours).to_string(),
+        solved(theirs).to_string(),
+        format!("mpdt ≥ {min}"),
+        solved(ours) >= min,
+    );
+    report.side_by_side(
+        "4 experts",
+        format!("{id}: first-success step (1-based), median (min–max)"),
+        steps_summary(ours),
+        steps_summary(theirs),
+    );
 }
 
 /// What one open-loop action sequence records from a fresh reset: obs[0:7] at reset, then per

@@ -113,6 +113,10 @@ pub struct GripperParams {
     pub damping: f32,
     /// Slide-joint armature, kg.
     pub armature: f32,
+    /// Natural frequency of the slide joints' limits, Hz: MuJoCo's soft limit as a spring.
+    pub limit_hz: f32,
+    /// Damping ratio of the slide joints' limits.
+    pub limit_damping_ratio: f32,
     /// The end-effector site in each claw's frame.
     pub site_offset: [f32; 3],
     /// Site distance that reads as a fully open gripper.
@@ -543,9 +547,12 @@ impl SawyerModel {
             mb.damping_mut()[dof] = p.arm.damping;
             mb.armature_mut()[dof] = p.arm.armature;
         }
-        for &(_, dof) in &fingers {
+        let limit = SpringCoefficients::new(p.gripper.limit_hz, p.gripper.limit_damping_ratio);
+        for &(link, dof) in &fingers {
             mb.damping_mut()[dof] = p.gripper.damping;
             mb.armature_mut()[dof] = p.gripper.armature;
+            // A multibody joint's softness acts on its limits (and dry friction, none here).
+            mb.link_mut(link).expect("finger link").joint.data.softness = limit;
         }
 
         let robot_groups = groups(ROBOT, PUCK | STATIC | FIXTURE);

@@ -91,14 +91,8 @@ fn scripted_experts_succeed_and_never_see_the_goal() {
             .collect();
         // Meta-World's own experts solve every task; the bar is the cross-check's 95 %, and no
         // held-out task may fail (ML1-Push's task 43 does: docs/environments/ml1.md).
-        let held_out: Vec<usize> = problem(id)
-            .unwrap()
-            .spec()
-            .tasks
-            .iter()
-            .filter(|t| t.split == Split::Test)
-            .map(|t| t.index)
-            .collect();
+        let p = problem(id).unwrap();
+        let held_out: Vec<usize> = p.spec().tasks_in(Split::Test).map(|t| t.index).collect();
         assert!(
             failed.len() <= 2 && failed.iter().all(|t| !held_out.contains(t)),
             "{id}: experts failed on tasks {failed:?}"

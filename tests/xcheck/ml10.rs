@@ -4,7 +4,6 @@
 //! task parameter against Meta-World's `_target_pos`, and the scripted experts on both
 //! simulators with the same frozen draws (check 4). The Meta-World side is `metaworld_side.py`.
 
-use physics_envs::tasks::metaworld_reward::CagingInput;
 use physics_envs::tasks::ml1::Outcome;
 use physics_envs::tasks::ml10::{MetaTask, MetaTaskScene, Ml10, TASKS_PER_META_TASK};
 use physics_envs::tasks::ml10_fixture::FixtureState;
@@ -15,7 +14,7 @@ use serde_json::{Value, json};
 
 use data_gen::experts::metaworld::ScriptedTask;
 
-use crate::sawyer::{expert_rows, first_success, rounding_sensitivity};
+use crate::sawyer::{RewardTally, caging_input, expert_rows, first_success};
 use crate::{Report, floats, num, python};
 
 /// Meta-World v3's env of each meta-task ML10 adds (the v2 classes of the author's copy; the
@@ -34,13 +33,14 @@ fn env_name(kind: MetaTask) -> Option<&'static str> {
 }
 
 /// Number of 3-vectors after the four scalars of a flat input.
-const VECTORS: usize = 17;
+const VECTORS: usize = 18;
 
 /// What the reward of `kind` reads at one recorded step, flat: grip `a[3]`, opening `obs[3]`,
 /// the fixture joint's coordinate and button-press-topdown's press depth, then the object
 /// `obs[4:7]`, its reset value as the class's reward reads it, the tool centre now and at
-/// reset, the target, the window's anchor, the hand `obs[0:3]`, the live pads (twice: the init
-/// pads are live views in Meta-World), and peg-insert-side's head and collision-box corners.
+/// reset, the live pads (twice: the init pads are live views in Meta-World), the target, the
+/// window's anchor, the hand `obs[0:3]`, and peg-insert-side's head, collision-box corners and
+/// `peg_head_pos_init`.
 fn flat_inputs(kind: MetaTask, episode: &Value, step: &Value) -> Vec<f32> {
     let zero = json!([0.0, 0.0, 0.0]);
     // window-open reads the handle at reset for its reach margin and the window body (its
@@ -62,18 +62,19 @@ fn flat_inputs(kind: MetaTask, episode: &Value, step: &Value) -> Vec<f32> {
         obj_init,
         &step["tcp"],
         &episode["tcp_init"],
-        &step["target"],
-        anchor,
-        &step["hand"],
         &step["pads"][0],
         &step["pads"][1],
         &step["pads_init"][0],
         &step["pads_init"][1],
+        &step["target"],
+        anchor,
+        &step["hand"],
         &site(0),
         &site(1),
         &site(2),
         &site(3),
         &site(4),
+        &episode["peg_head_init"],
     ] {
         x.extend(floats(v).iter().map(|&c| c as f32));
     }
@@ -84,8 +85,8 @@ fn flat_inputs(kind: MetaTask, episode: &Value, step: &Value) -> Vec<f32> {
 /// Whether a success flag may differ at `x` because Meta-World v3 changed the test:
 /// button-press-topdown succeeds within 0.024 of the hole there, within 0.02 in v2 (mpdt).
 fn in_v3_success_band(kind: MetaTask, x: &[f32]) -> bool {
-    // obj z is input 6, the target's z input 18 (see flat_inputs).
-    kind == MetaTask::ButtonPressTopdown && (0.02..=0.024).contains(&(x[18] - x[6]).abs())
+    // obj z is input 6, the target's (vector 8) z input 30 (see flat_inputs).
+    kind == MetaTask::ButtonPressTopdown && (0.02..=0.024).contains(&(x[30] - x[6]).abs())
 }
 
 /// mpdt's reward and success of `kind` on a [`flat_inputs`] vector.
@@ -97,28 +98,21 @@ fn evaluate(kind: MetaTask, x: &[f32]) -> Outcome {
             obj_init: v(1),
             tcp: v(2),
             tcp_init: v(3),
-            target: v(4),
-            anchor: v(5),
+            target: v(8),
+            anchor: v(9),
             grip: x[0],
-            hand: v(6),
+            hand: v(10),
             opening: x[1],
             q: x[2],
             press_depth: x[3],
         }),
         MetaTaskScene::Object(o) => o.evaluate(&ObjectState {
-            caging: CagingInput {
-                grip: x[0],
-                obj: v(0),
-                obj_init: v(1),
-                tcp: v(2),
-                tcp_init: v(3),
-                pads: [v(7), v(8)],
-                pads_init: [v(9), v(10)],
-            },
+            caging: caging_input(x[0], v),
             opening: x[1],
-            target: v(4),
+            target: v(8),
             // The collision boxes' corners come as (zero, one) pairs.
             head: v(11),
+            head_init: v(16),
             prisms: [[v(12), v(13)], [v(14), v(15)]],
         }),
         MetaTaskScene::Puck(_) => unreachable!("ML1's scenes are checked in sawyer.rs"),
@@ -131,7 +125,6 @@ fn evaluate(kind: MetaTask, x: &[f32]) -> Outcome {
 /// Meta-World's within 1e-5 plus the f32 input-rounding allowance, and the success flags
 /// agree. A row per meta-task also compares mpdt's task parameter c with `_target_pos`.
 pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
-    const TOL: f64 = 1e-5;
     for (m, table) in ml10.tables().iter().enumerate() {
         let kind = table.kind;
         let Some(env) = env_name(kind) else { continue };
@@ -141,9 +134,8 @@ pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
             &json!({"kind": "rewards", "env": env, "steps": 500,
                     "tasks": positions.iter().map(|&k| &table.draws[k]).collect::<Vec<_>>()}),
         );
-        let (mut worst, mut within, mut steps, mut flips) = (0.0f64, true, 0usize, 0u32);
-        let (mut capped, mut loose, mut loosest, mut c_error) = (0usize, 0usize, 0.0f64, 0.0f64);
-        let (mut moved_head, mut worst_moved, mut banded) = (0usize, 0.0f64, 0u32);
+        let (mut tally, mut flips, mut c_error) = (RewardTally::default(), 0u32, 0.0f64);
+        let (mut head_gap, mut banded) = (0.0f64, 0u32);
         for (episode, &k) in answer["episodes"]
             .as_array()
             .expect("episodes")
@@ -152,31 +144,20 @@ pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
         {
             let task = &ml10.spec().tasks[m * TASKS_PER_META_TASK + k];
             assert_eq!(task.split, Split::Test, "{} position {k}", kind.id());
-            // peg-insert-side's margin: v3 reads the head before placing the peg, so after the
-            // first episode it reads where the previous one left it; mpdt's is the first reset's.
-            let head = floats(&episode["peg_head_init"]);
-            let same_head = kind != MetaTask::PegInsertSide
-                || (0..3).all(|i| (head[i] - f64::from(PEG_HEAD_INIT[i])).abs() <= 1e-6);
-            moved_head += usize::from(!same_head);
+            // v3 reads peg_head_pos_init before placing the peg: after the first episode, where
+            // the previous one left it. Its reward reads that value, so the check feeds it;
+            // mpdt's env uses the first reset's (PEG_HEAD_INIT).
+            if kind == MetaTask::PegInsertSide {
+                let head = floats(&episode["peg_head_init"]);
+                head_gap = (0..3).fold(head_gap, |e, i| {
+                    e.max((head[i] - f64::from(PEG_HEAD_INIT[i])).abs())
+                });
+            }
             for step in episode["steps"].as_array().expect("steps") {
                 let theirs = step["reward"].as_f64().expect("reward");
                 let x = flat_inputs(kind, episode, step);
                 let ours = evaluate(kind, &x);
-                let d = (f64::from(ours.reward) - theirs).abs();
-                if same_head {
-                    let allowance =
-                        rounding_sensitivity(&x, |x| f64::from(evaluate(kind, x).reward));
-                    worst = worst.max(d);
-                    within &= d <= TOL + allowance;
-                    if allowance > TOL {
-                        loose += 1;
-                        loosest = loosest.max(allowance);
-                    }
-                    steps += 1;
-                    capped += usize::from(theirs == 10.0);
-                } else {
-                    worst_moved = worst_moved.max(d);
-                }
+                tally.add(&x, theirs, |x| evaluate(kind, x).reward);
                 let target = floats(&step["target"]);
                 c_error = (0..3).fold(c_error, |e, i| {
                     e.max((f64::from(task.param[i]) - target[i]).abs())
@@ -190,26 +171,19 @@ pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
                 }
             }
         }
-        report.asserted(
-            "2 reward",
-            format!(
-                "ml10 {} (test positions {positions:?}): max |Δreward| over {steps} steps of Meta-World's scripted policy on {env} ({capped} at reward 10); per step within 1e-5 + the f32 input-rounding allowance, which exceeds 1e-5 on {loose} steps (largest {})",
-                kind.id(),
-                num(loosest)
-            ),
-            num(worst),
-            num(0.0),
-            format!("±{} + f32 rounding", num(TOL)),
-            within,
+        tally.row(
+            report,
+            format!("ml10 {} (test positions {positions:?})", kind.id()),
+            env,
         );
-        if moved_head > 0 {
+        if kind == MetaTask::PegInsertSide {
             report.side_by_side(
                 "2 reward",
                 format!(
-                    "ml10 {}: max |Δreward| on the {moved_head} episodes whose peg_head_pos_init Meta-World v3 read where the previous episode left the peg (v2 and mpdt: the first reset's {PEG_HEAD_INIT:?}); not asserted",
+                    "ml10 {}: max coordinate gap between Meta-World v3's peg_head_pos_init (read before the peg is placed, so where the previous episode left it) and mpdt's {PEG_HEAD_INIT:?}, m; the rows above feed v3's",
                     kind.id()
                 ),
-                num(worst_moved),
+                num(head_gap),
                 num(0.0),
             );
         }

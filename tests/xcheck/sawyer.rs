@@ -295,19 +295,25 @@ fn flat_inputs(episode: &Value, step: &Value, pads_init: &Value) -> Vec<f32> {
     x
 }
 
+/// The caging input of grip `grip` and the vectors `v(0..8)`: the object now and at reset, the
+/// tool centre now and at reset, the left and right pad, the left and right pad "at reset".
+pub fn caging_input(grip: f32, v: impl Fn(usize) -> Vector) -> CagingInput {
+    CagingInput {
+        grip,
+        obj: v(0),
+        obj_init: v(1),
+        tcp: v(2),
+        tcp_init: v(3),
+        pads: [v(4), v(5)],
+        pads_init: [v(6), v(7)],
+    }
+}
+
 /// The [`RewardInput`] of a [`flat_inputs`] vector.
 fn reward_input(x: &[f32]) -> RewardInput {
     let v = |i: usize| Vector::new(x[2 + 3 * i], x[3 + 3 * i], x[4 + 3 * i]);
     RewardInput {
-        caging: CagingInput {
-            grip: x[0],
-            obj: v(0),
-            obj_init: v(1),
-            tcp: v(2),
-            tcp_init: v(3),
-            pads: [v(4), v(5)],
-            pads_init: [v(6), v(7)],
-        },
+        caging: caging_input(x[0], v),
         opening: x[1],
         target: v(8),
         hand_init: v(9),
@@ -317,7 +323,7 @@ fn reward_input(x: &[f32]) -> RewardInput {
 /// How far rounding the inputs to f32 can move a reward at `x`: the sum over the inputs of
 /// the reward's change when that input moves by one f32 ulp (twice the rounding error). Large
 /// where a small caging margin makes the reward steep, and where an input sits on a threshold.
-pub fn rounding_sensitivity(x: &[f32], reward: impl Fn(&[f32]) -> f64) -> f64 {
+fn rounding_sensitivity(x: &[f32], reward: impl Fn(&[f32]) -> f64) -> f64 {
     let r = reward(x);
     (0..x.len())
         .map(|k| {
@@ -326,6 +332,54 @@ pub fn rounding_sensitivity(x: &[f32], reward: impl Fn(&[f32]) -> f64) -> f64 {
             (reward(&y) - r).abs()
         })
         .sum()
+}
+
+/// Check 2's comparison of mpdt's rewards with Meta-World's over recorded steps.
+#[derive(Default)]
+pub struct RewardTally {
+    worst: f64,
+    outside: bool,
+    steps: usize,
+    capped: usize,
+    loose: usize,
+    loosest: f64,
+}
+
+impl RewardTally {
+    /// Within 1e-5 of Meta-World's reward, plus what rounding the inputs to f32 can move it.
+    const TOL: f64 = 1e-5;
+
+    /// Scores mpdt's `reward` at the step's inputs `x` against Meta-World's `theirs`.
+    pub fn add(&mut self, x: &[f32], theirs: f64, reward: impl Fn(&[f32]) -> f32) {
+        let d = (f64::from(reward(x)) - theirs).abs();
+        let allowance = rounding_sensitivity(x, |x| f64::from(reward(x)));
+        self.worst = self.worst.max(d);
+        self.outside |= d > Self::TOL + allowance;
+        if allowance > Self::TOL {
+            self.loose += 1;
+            self.loosest = self.loosest.max(allowance);
+        }
+        self.steps += 1;
+        self.capped += usize::from(theirs == 10.0);
+    }
+
+    /// The asserted row for `what`, run on Meta-World's `env`.
+    pub fn row(&self, report: &mut Report, what: String, env: &str) {
+        report.asserted(
+            "2 reward",
+            format!(
+                "{what}: max |Δreward| over {} steps of Meta-World's scripted policy on {env} ({} at reward 10); per step within 1e-5 + the f32 input-rounding allowance, which exceeds 1e-5 on {} steps (largest {})",
+                self.steps,
+                self.capped,
+                self.loose,
+                num(self.loosest)
+            ),
+            num(self.worst),
+            num(0.0),
+            format!("±{} + f32 rounding", num(Self::TOL)),
+            !self.outside,
+        );
+    }
 }
 
 /// Meta-World's rand_vec of an mpdt task: the object position, then the goal.
@@ -346,13 +400,10 @@ fn rand_vec(problem: &Ml1, task: usize) -> Vec<f32> {
 /// the pads' live positions; mpdt's env reproduces that, and a reported row scores the pads'
 /// positions at reset instead (the reading the facts sheet suggests) to show what it would change.
 pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
-    const TOL: f64 = 1e-5;
     for (problem, (kind, env_name, _)) in problems.iter().zip(PROBLEMS) {
         let tasks: Vec<usize> = problem
             .spec()
-            .tasks
-            .iter()
-            .filter(|t| t.split == Split::Test)
+            .tasks_in(Split::Test)
             .map(|t| t.index)
             .collect();
         let answer = python::metaworld_job(
@@ -360,41 +411,23 @@ pub fn check_rewards(report: &mut Report, problems: &[Ml1]) {
             &json!({"kind": "rewards", "env": env_name, "steps": 500,
                     "tasks": tasks.iter().map(|&t| rand_vec(problem, t)).collect::<Vec<_>>()}),
         );
-        let (mut worst, mut worst_at_reset, mut within) = (0.0f64, 0.0f64, true);
-        let (mut steps, mut capped, mut flips, mut loose, mut loosest) = (0, 0, 0u32, 0, 0.0f64);
+        let (mut tally, mut worst_at_reset, mut flips) = (RewardTally::default(), 0.0f64, 0u32);
         for episode in answer["episodes"].as_array().expect("episodes") {
             for step in episode["steps"].as_array().expect("steps") {
                 let theirs = step["reward"].as_f64().expect("reward");
                 let x = flat_inputs(episode, step, &step["pads_init"]);
                 let ours = kind.evaluate(&reward_input(&x));
-                let d = (f64::from(ours.reward) - theirs).abs();
-                let allowance =
-                    rounding_sensitivity(&x, |x| f64::from(kind.evaluate(&reward_input(x)).reward));
-                worst = worst.max(d);
-                within &= d <= TOL + allowance;
-                if allowance > TOL {
-                    loose += 1;
-                    loosest = loosest.max(allowance);
-                }
+                tally.add(&x, theirs, |x| kind.evaluate(&reward_input(x)).reward);
                 let at_reset = flat_inputs(episode, step, &episode["pads_at_reset"]);
                 let r = f64::from(kind.evaluate(&reward_input(&at_reset)).reward);
                 worst_at_reset = worst_at_reset.max((r - theirs).abs());
-                steps += 1;
-                capped += usize::from(theirs == 10.0);
                 flips += u32::from(ours.success != step["success"].as_bool().expect("success"));
             }
         }
-        report.asserted(
-            "2 reward",
-            format!(
-                "{} (test tasks {tasks:?}): max |Δreward| over {steps} steps of Meta-World's scripted policy on {env_name} ({capped} at reward 10); per step within 1e-5 + the f32 input-rounding allowance, which exceeds 1e-5 on {loose} steps (largest {})",
-                kind.id(),
-                num(loosest)
-            ),
-            num(worst),
-            num(0.0),
-            format!("±{} + f32 rounding", num(TOL)),
-            within,
+        tally.row(
+            report,
+            format!("{} (test tasks {tasks:?})", kind.id()),
+            env_name,
         );
         report.within(
             "2 reward",

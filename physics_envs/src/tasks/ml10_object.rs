@@ -75,6 +75,8 @@ pub struct ObjectState {
     pub target: Vector,
     /// peg-insert-side: the peg head and the two collision boxes' corners (zeros elsewhere).
     pub head: Vector,
+    /// peg-insert-side: `peg_head_pos_init`, the head its margin starts from ([`PEG_HEAD_INIT`]).
+    pub head_init: Vector,
     /// The corners (zero, one) of each collision box.
     pub prisms: [[Vector; 2]; 2],
 }
@@ -134,7 +136,7 @@ impl ObjectKind {
             ObjectKind::PegInsertSide => {
                 let scaled = |p: Vector| ((p - target) * Vector::new(1.0, 2.0, 2.0)).length();
                 let d = scaled(s.head);
-                let margin = scaled(Vector::from_array(PEG_HEAD_INIT));
+                let margin = scaled(s.head_init);
                 let collision = hamacher_product(
                     rect_prism_tolerance(s.head, s.prisms[0][0], s.prisms[0][1]),
                     rect_prism_tolerance(s.head, s.prisms[1][0], s.prisms[1][1]),
@@ -285,6 +287,7 @@ impl SawyerTask for ObjectEnv {
             opening: scene.gripper_opening(),
             target: self.target,
             head,
+            head_init: Vector::from_array(PEG_HEAD_INIT),
             prisms,
         })
     }

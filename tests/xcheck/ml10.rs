@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 
 use data_gen::experts::metaworld::ScriptedTask;
 
-use crate::sawyer::{RewardTally, caging_input, expert_rows, first_success};
+use crate::sawyer::{RewardTally, caging_input, expert_rows, first_success, position_error};
 use crate::{Report, floats, num, python};
 
 /// Meta-World v3's env of each meta-task ML10 adds (the v2 classes of the author's copy; the
@@ -49,8 +49,8 @@ fn flat_inputs(kind: MetaTask, episode: &Value, step: &Value) -> Vec<f32> {
         MetaTask::WindowOpen => (&episode["handle_init"], &episode["obj_init"]),
         _ => (&episode["obj_init"], &zero),
     };
-    let sites: Vec<Value> = step["sites"].as_array().expect("sites").clone();
-    let site = |i: usize| sites.get(i).cloned().unwrap_or_else(|| zero.clone());
+    let sites = step["sites"].as_array().expect("sites");
+    let site = |i: usize| sites.get(i).unwrap_or(&zero);
     let mut x = vec![
         floats(&step["action"])[3] as f32,
         step["opening"].as_f64().expect("opening") as f32,
@@ -69,11 +69,11 @@ fn flat_inputs(kind: MetaTask, episode: &Value, step: &Value) -> Vec<f32> {
         &step["target"],
         anchor,
         &step["hand"],
-        &site(0),
-        &site(1),
-        &site(2),
-        &site(3),
-        &site(4),
+        site(0),
+        site(1),
+        site(2),
+        site(3),
+        site(4),
         &episode["peg_head_init"],
     ] {
         x.extend(floats(v).iter().map(|&c| c as f32));
@@ -128,7 +128,7 @@ pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
     for (m, table) in ml10.tables().iter().enumerate() {
         let kind = table.kind;
         let Some(env) = env_name(kind) else { continue };
-        let positions: Vec<usize> = table.test.clone();
+        let positions = &table.test;
         let answer = python::metaworld_job(
             &format!("ml10-{env}-rewards"),
             &json!({"kind": "rewards", "env": env, "steps": 500,
@@ -140,28 +140,24 @@ pub fn check_rewards(report: &mut Report, ml10: &Ml10) {
             .as_array()
             .expect("episodes")
             .iter()
-            .zip(&positions)
+            .zip(positions)
         {
             let task = &ml10.spec().tasks[m * TASKS_PER_META_TASK + k];
             assert_eq!(task.split, Split::Test, "{} position {k}", kind.id());
+            let c = Vector::new(task.param[0], task.param[1], task.param[2]);
             // v3 reads peg_head_pos_init before placing the peg: after the first episode, where
             // the previous one left it. Its reward reads that value, so the check feeds it;
             // mpdt's env uses the first reset's (PEG_HEAD_INIT).
             if kind == MetaTask::PegInsertSide {
                 let head = floats(&episode["peg_head_init"]);
-                head_gap = (0..3).fold(head_gap, |e, i| {
-                    e.max((head[i] - f64::from(PEG_HEAD_INIT[i])).abs())
-                });
+                head_gap = head_gap.max(position_error(Vector::from_array(PEG_HEAD_INIT), &head));
             }
             for step in episode["steps"].as_array().expect("steps") {
                 let theirs = step["reward"].as_f64().expect("reward");
                 let x = flat_inputs(kind, episode, step);
                 let ours = evaluate(kind, &x);
                 tally.add(&x, theirs, |x| evaluate(kind, x).reward);
-                let target = floats(&step["target"]);
-                c_error = (0..3).fold(c_error, |e, i| {
-                    e.max((f64::from(task.param[i]) - target[i]).abs())
-                });
+                c_error = c_error.max(position_error(c, &floats(&step["target"])));
                 if ours.success != step["success"].as_bool().expect("success") {
                     if in_v3_success_band(kind, &x) {
                         banded += 1;

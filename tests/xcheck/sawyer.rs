@@ -33,7 +33,7 @@ fn vector(v: &Value) -> Vector {
 }
 
 /// The largest coordinate difference between mpdt's `ours` and MuJoCo's `theirs`, m.
-fn position_error(ours: Vector, theirs: &[f64]) -> f64 {
+pub fn position_error(ours: Vector, theirs: &[f64]) -> f64 {
     (0..3)
         .map(|k| (f64::from(ours[k]) - theirs[k]).abs())
         .fold(0.0, f64::max)
@@ -474,7 +474,7 @@ pub fn first_success(problem: &impl Problem, task: usize, expert: ScriptedTask) 
 
 /// "median (min–max)" of the first-success steps (one per task, `None` if unsolved), and the
 /// unsolved tasks if any.
-pub fn steps_summary(firsts: &[Option<usize>]) -> String {
+fn steps_summary(firsts: &[Option<usize>]) -> String {
     let mut s: Vec<usize> = firsts.iter().flatten().copied().collect();
     s.sort_unstable();
     let unsolved: Vec<usize> = (0..firsts.len()).filter(|&t| firsts[t].is_none()).collect();

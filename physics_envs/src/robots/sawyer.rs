@@ -605,18 +605,14 @@ impl SawyerModel {
         let [w, x, y, z] = p.mocap.quat;
         let rotation = Rotation::from_xyzw(x, y, z, w).normalize();
         let hand_pose = *world.bodies[hand.body].position() * hand.offset;
+        let sag = vec3(p.mocap.weld_offset);
         // The mocap starts where the weld already holds the hand, so a new scene is at rest.
-        let mocap = world
-            .bodies
-            .insert(
-                RigidBodyBuilder::kinematic_position_based().pose(Pose::from_parts(
-                    hand_pose.translation - vec3(p.mocap.weld_offset),
-                    rotation,
-                )),
-            );
-        let sag = rotation.inverse() * vec3(p.mocap.weld_offset);
+        let mocap = world.bodies.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(Pose::from_parts(hand_pose.translation - sag, rotation)),
+        );
         let weld = FixedJointBuilder::new()
-            .local_frame1(Pose::from_translation(sag))
+            .local_frame1(Pose::from_translation(rotation.inverse() * sag))
             .local_frame2(hand.offset)
             .softness(SpringCoefficients::new(
                 p.mocap.weld_hz,

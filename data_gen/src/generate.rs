@@ -59,6 +59,9 @@ impl FromStr for Quality {
     }
 }
 
+/// Uniform-random episodes per task behind R_random (the reference's 100).
+pub const RANDOM_REFERENCE_EPISODES: usize = 100;
+
 /// What to generate. Defaults follow the paper (Table "Number of trajectories per task").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GenConfig {
@@ -88,7 +91,7 @@ impl GenConfig {
             quality,
             episodes: 100,
             prompt_episodes: 5,
-            random_episodes: 100,
+            random_episodes: RANDOM_REFERENCE_EPISODES,
             seed: 0,
             reward: None,
             episode_end: None,
@@ -158,26 +161,46 @@ pub struct GenReport {
 }
 
 /// Builds a fresh policy for one episode of the task with this index (ML10's expert depends
-/// on the task's meta-task).
-type PolicyFactory = Box<dyn Fn(usize) -> Result<Box<dyn Policy>, DataError> + Sync>;
+/// on the task's meta-task, a SAC rollout's snapshot on the task's learner).
+pub(crate) type PolicyFactory = Box<dyn Fn(usize) -> Result<Box<dyn Policy>, DataError> + Sync>;
 
-/// The policy that produces `quality` data for `problem`, its name for the manifest, and
-/// whether it reports the task solved ([`Policy::solved`]; only the maze2d controller does).
-fn policy_for(
-    problem: &dyn Problem,
-    quality: Quality,
-) -> Result<(PolicyFactory, &'static str, bool), DataError> {
+/// Where a generation's main and prompt episodes come from.
+pub(crate) struct Source {
+    /// The policy of each task's episodes.
+    pub factory: PolicyFactory,
+    /// Its name, for the manifest's `generator`.
+    pub name: &'static str,
+    /// Whether it reports the task solved ([`Policy::solved`]; only the maze2d controller does).
+    pub reports_solved: bool,
+    /// What else fixes its episodes (a SAC rollout's snapshots), part of the key under which a
+    /// partial generation is resumed; empty for the fixed experts.
+    pub provenance: serde_json::Value,
+}
+
+impl Source {
+    fn fixed(factory: PolicyFactory, name: &'static str, reports_solved: bool) -> Self {
+        Self {
+            factory,
+            name,
+            reports_solved,
+            provenance: serde_json::Value::Null,
+        }
+    }
+}
+
+/// The policy that produces `quality` data for `problem`.
+pub(crate) fn policy_for(problem: &dyn Problem, quality: Quality) -> Result<Source, DataError> {
     let act_dim = problem.spec().act_dim;
     let id = problem.spec().id.as_str();
     match (id, quality) {
-        (_, Quality::Random) => Ok((
+        (_, Quality::Random) => Ok(Source::fixed(
             Box::new(move |_| Ok(Box::new(UniformRandom::new(act_dim, -1.0, 1.0)))),
             "uniform-random",
             false,
         )),
         ("maze2d", Quality::Expert) => {
             let layout = Maze2d::load()?.layout().clone();
-            Ok((
+            Ok(Source::fixed(
                 Box::new(move |_| Ok(Box::new(WaypointExpert::new(layout.clone())))),
                 "d4rl-waypoint-controller",
                 true,
@@ -192,13 +215,13 @@ fn policy_for(
                 "ml1-push" => ScriptedTask::Push,
                 _ => ScriptedTask::PickPlace,
             };
-            Ok((
+            Ok(Source::fixed(
                 Box::new(move |_| Ok(Box::new(MetaWorldExpert::new(task)))),
                 "metaworld-scripted-policy",
                 false,
             ))
         }
-        ("ml10", Quality::Expert) => Ok((
+        ("ml10", Quality::Expert) => Ok(Source::fixed(
             Box::new(|task| {
                 let meta = MetaTask::of_task(task)
                     .ok_or_else(|| DataError::Invalid(format!("ml10 has no task {task}")))?;
@@ -453,13 +476,16 @@ pub(crate) fn manifest(
 
 /// Every setting that fixes a generation's files: a staged partial generation is resumed only
 /// under the same.
-fn generation(cfg: &GenConfig, spec: &ProblemSpec) -> String {
-    serde_json::to_string_pretty(&serde_json::json!({
+fn generation(cfg: &GenConfig, spec: &ProblemSpec, source: &Source) -> String {
+    let mut key = serde_json::json!({
         "config": cfg,
         "physics_revision": spec.physics_revision,
         "crate_version": env!("CARGO_PKG_VERSION"),
-    }))
-    .expect("the generation settings serialise")
+    });
+    if !source.provenance.is_null() {
+        key["source"] = source.provenance.clone();
+    }
+    serde_json::to_string_pretty(&key).expect("the generation settings serialise")
 }
 
 /// Generates the dataset `cfg` describes into `out`, atomically: on any error, or if the
@@ -467,8 +493,26 @@ fn generation(cfg: &GenConfig, spec: &ProblemSpec) -> String {
 /// `.NAME.mpdt-partial` beside `out`, and the same command run again simulates only the
 /// others (episodes are seeded by task and index, so the files are the same either way).
 pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenReport, DataError> {
-    let start = Instant::now();
     let problem = problem(&cfg.problem)?;
+    let source = policy_for(problem.as_ref(), cfg.quality)?;
+    generate_from(problem.as_ref(), cfg, source, out, bar, None)
+}
+
+/// Gives a generation's wall time so far, seconds, for its manifest (a SAC generation's
+/// learners and rollouts together).
+pub(crate) type WallClock<'a> = &'a dyn Fn() -> Result<f64, DataError>;
+
+/// [`generate`] with the main and prompt episodes from `source`; `wall` fills the manifest's
+/// `wall_seconds`.
+pub(crate) fn generate_from(
+    problem: &dyn Problem,
+    cfg: &GenConfig,
+    source: Source,
+    out: &Path,
+    bar: &ProgressBar,
+    wall: Option<WallClock<'_>>,
+) -> Result<GenReport, DataError> {
+    let start = Instant::now();
     let spec = problem.spec().clone();
     let reward = cfg.reward.unwrap_or(spec.default_reward());
     spec.check_reward(reward)?;
@@ -484,9 +528,8 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
     let end = cfg.episode_end.unwrap_or(spec.episode_end);
     spec.check_episode_end(end)?;
     let options = EnvOptions::default().reward(reward).episode_end(end);
-    let (factory, generator, reports_solved) = policy_for(problem.as_ref(), cfg.quality)?;
-    let (random, _, _) = policy_for(problem.as_ref(), Quality::Random)?;
-    let (staging, _) = Staging::resumable(out, &generation(cfg, &spec))?;
+    let random = policy_for(problem, Quality::Random)?.factory;
+    let (staging, _) = Staging::resumable(out, &generation(cfg, &spec, &source))?;
 
     let per_task = cfg.episodes + cfg.prompt_episodes + cfg.random_episodes;
     bar.set_length((spec.tasks.len() * per_task) as u64);
@@ -509,7 +552,7 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         let outcomes: Vec<Outcome> = jobs
             .par_iter()
             .map(|job| {
-                let r = run_job(problem.as_ref(), options, &factory, &random, cfg.seed, job);
+                let r = run_job(problem, options, &source.factory, &random, cfg.seed, job);
                 bar.inc(1);
                 r
             })
@@ -536,14 +579,15 @@ pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenRep
         main_total += d.record.episodes;
         records.push(d.record);
     }
-    let manifest = manifest(&spec, cfg, options, generator, faults, records);
+    let mut manifest = manifest(&spec, cfg, options, source.name, faults, records);
+    manifest.wall_seconds = wall.map(|w| w()).transpose()?;
     let dir = staging.commit(&manifest)?;
     Ok(GenReport {
         manifest,
         dir,
         env_steps,
         resumed_tasks,
-        solved_rate: (cfg.quality == Quality::Expert && reports_solved)
+        solved_rate: (cfg.quality == Quality::Expert && source.reports_solved)
             .then(|| solved as f32 / main_total as f32),
         seconds: start.elapsed().as_secs_f64(),
     })
@@ -558,8 +602,9 @@ mod tests {
     #[test]
     fn ml10_data_come_from_each_meta_task_s_expert() {
         let p = Ml10::load().unwrap();
-        let (factory, generator, _) = policy_for(&p, Quality::Expert).unwrap();
-        assert_eq!(generator, "metaworld-scripted-policy");
+        let source = policy_for(&p, Quality::Expert).unwrap();
+        assert_eq!(source.name, "metaworld-scripted-policy");
+        let factory = source.factory;
         for (m, meta) in MetaTask::ALL.into_iter().enumerate() {
             let task = m * TASKS_PER_META_TASK + 3;
             let mut env = p.make_env(task, EnvOptions::default()).unwrap();
@@ -594,10 +639,12 @@ mod tests {
         let p = problem("maze2d").unwrap();
         let spec = p.spec();
         let resumed = root.path().join("resumed");
-        let (staging, again) = Staging::resumable(&resumed, &generation(&cfg, spec)).unwrap();
+        let source = policy_for(p.as_ref(), cfg.quality).unwrap();
+        let (staging, again) =
+            Staging::resumable(&resumed, &generation(&cfg, spec, &source)).unwrap();
         assert!(!again);
-        let (factory, _, _) = policy_for(p.as_ref(), cfg.quality).unwrap();
-        let (random, _, _) = policy_for(p.as_ref(), Quality::Random).unwrap();
+        let factory = source.factory;
+        let random = policy_for(p.as_ref(), Quality::Random).unwrap().factory;
         for task in 0..3 {
             let seed = if task == 0 { 99 } else { cfg.seed };
             let outcomes: Vec<Outcome> = task_jobs(task, &cfg)

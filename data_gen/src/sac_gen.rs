@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::Staging;
 use crate::generate::{TaskEpisodes, manifest, write_task};
+use crate::sac_rollouts::{RolloutPlan, RolloutSizes, write_rollouts};
 use crate::sac_stream::{GroupLearner, LearnerStream, quality_slice};
 use crate::sac_streams::{Advance, SacProgress, Streams};
 use crate::{DataError, Episode, GenConfig, GenReport, Quality};
@@ -85,6 +86,11 @@ pub struct SacGenConfig {
     /// does not change the data.
     #[serde(skip, default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
+    /// Paper-size datasets rolled out from the learners' policy snapshots
+    /// ([`crate::sac_rollouts`]); `None` writes the stream windows themselves. Not part of the
+    /// recorded settings of the streams, which it does not change.
+    #[serde(skip)]
+    pub rollouts: Option<RolloutSizes>,
 }
 
 fn default_checkpoint_every() -> u64 {
@@ -105,6 +111,7 @@ impl SacGenConfig {
             seed: 0,
             reward: None,
             checkpoint_every: default_checkpoint_every(),
+            rollouts: None,
         }
     }
 
@@ -148,9 +155,10 @@ impl SacGenConfig {
     /// The names [`Self::preset`] takes for its mode.
     pub const MODES: [&str; 2] = ["multi-task", "per-task"];
 
-    /// A named preset (`default`: [`Self::new`], in multi-task mode with [`MULTI_TASK_STEPS`];
-    /// `quick`: [`Self::quick`]) in `mode` (`multi-task` with `learners` learners, or
-    /// `per-task`): what `mpdt gen` and `mpdt reproduce` build.
+    /// A named preset (`default`: [`Self::new`], in multi-task mode with [`MULTI_TASK_STEPS`]
+    /// and the paper's dataset sizes rolled out from its snapshots; `quick`: [`Self::quick`],
+    /// stream windows) in `mode` (`multi-task` with `learners` learners, or `per-task`, which
+    /// writes stream windows): what `mpdt gen` and `mpdt reproduce` build.
     pub fn preset(
         problem: &str,
         preset: &str,
@@ -170,7 +178,16 @@ impl SacGenConfig {
         match mode {
             "per-task" => Ok(base),
             "multi-task" if preset == "default" => {
-                base.steps_per_task(MULTI_TASK_STEPS).multi_task(learners)
+                let paper = physics_envs::problem(problem)?.spec().paper;
+                let sizes = RolloutSizes {
+                    episodes: paper.trajectories,
+                    prompt_episodes: paper.prompt_trajectories,
+                    random_episodes: crate::generate::RANDOM_REFERENCE_EPISODES,
+                };
+                Ok(base
+                    .steps_per_task(MULTI_TASK_STEPS)
+                    .multi_task(learners)?
+                    .rollouts(Some(sizes)))
             }
             "multi-task" => base.multi_task(learners),
             other => Err(DataError::Invalid(format!(
@@ -255,6 +272,13 @@ impl SacGenConfig {
         self
     }
 
+    /// Sets the rollout datasets' sizes (`None`: the stream windows).
+    #[must_use]
+    pub fn rollouts(mut self, sizes: Option<RolloutSizes>) -> Self {
+        self.rollouts = sizes;
+        self
+    }
+
     /// Sets the checkpoint interval in environment steps per task.
     #[must_use]
     pub fn checkpoint_every(mut self, steps: u64) -> Self {
@@ -264,7 +288,8 @@ impl SacGenConfig {
 }
 
 /// Trains (or resumes, [`crate::sac_streams`]) every task's learner, tasks in parallel, then
-/// writes `ROOT/{quality}` for each of `qualities`.
+/// writes `ROOT/{quality}` for each of `qualities`: rollouts of the learners' snapshots when
+/// `cfg.rollouts` is set, else the stream windows.
 pub fn generate_sac(
     cfg: &SacGenConfig,
     qualities: &[Quality],
@@ -272,6 +297,14 @@ pub fn generate_sac(
     progress: &SacProgress,
 ) -> Result<Vec<GenReport>, DataError> {
     let start = Instant::now();
+    if cfg.rollouts.is_some() && cfg.mode == SacMode::PerTask {
+        return Err(DataError::Invalid(
+            "per-task learners keep no policy snapshots (one per episode of every task would \
+             take gigabytes): rollout datasets need multi-task mode; per-task mode writes the \
+             stream windows"
+                .into(),
+        ));
+    }
     let store = Streams::open(cfg, root)?;
     let spec = store.spec().clone();
     let reward = store.reward();
@@ -298,6 +331,27 @@ pub fn generate_sac(
     by_task.sort_by_key(|(t, _)| *t);
     let streams: Vec<LearnerStream> = by_task.into_iter().map(|(_, s)| s).collect();
     let faults: usize = streams.iter().map(|s| s.faulted).sum();
+    if let Some(sizes) = cfg.rollouts {
+        let plan = RolloutPlan::new(&streams, &groups, window)?;
+        let conditions: Vec<Vec<f32>> = spec.tasks.iter().map(|t| t.param.clone()).collect();
+        progress.steps.set_length(
+            (spec.tasks.len() * (sizes.episodes + sizes.prompt_episodes + sizes.random_episodes))
+                as u64,
+        );
+        return write_rollouts(
+            store.problem(),
+            &plan,
+            &conditions,
+            store.dir(),
+            sizes,
+            cfg.seed,
+            reward,
+            qualities,
+            root,
+            &progress.steps,
+            &|| store.record_wall_time(),
+        );
+    }
 
     let mut reports = Vec::new();
     for &quality in qualities {

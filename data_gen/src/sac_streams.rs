@@ -7,6 +7,8 @@
 //! ROOT/streams/learner_GG.checkpoint.safetensors  multi-task mode: learner GG mid-run
 //! ROOT/streams/{task_NN,learner_GG}.metrics.jsonl  the learner's episodes and losses, one line
 //!                                              each ([`crate::sac_log`])
+//! ROOT/streams/actors/learner_GG/round_RRRR.safetensors  multi-task mode: learner GG's actor
+//!                                              after round RRRR ([`crate::sac_rollouts`])
 //! ROOT/streams/task_NN.npz                     task NN's whole stream (D4RL arrays), once finished
 //! ROOT/streams/task_NN.json                    its step and fault counts and the npz's sha256
 //! ```
@@ -31,6 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::dataset::{sha256_hex, write_atomic};
 use crate::sac_gen::SacMode;
 use crate::sac_log::SacLog;
+use crate::sac_rollouts::{save_snapshot, snapshot_path};
 use crate::sac_stream::{GroupLearner, LearnerStream};
 use crate::{DataError, SacGenConfig, TaskArrays, npz, sac_checkpoint};
 
@@ -195,6 +198,16 @@ impl Streams {
         self.problem.spec()
     }
 
+    /// The problem.
+    pub fn problem(&self) -> &dyn Problem {
+        self.problem.as_ref()
+    }
+
+    /// `ROOT/streams`.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// The reward variant of the datasets.
     pub fn reward(&self) -> RewardVariant {
         self.reward
@@ -258,9 +271,16 @@ impl Streams {
             .collect::<Result<Vec<_>, _>>()?;
         let target = steps.min(budget);
         let below_budget = |l: &GroupLearner| l.tasks.iter().any(|t| t.stream.env_steps < budget);
+        // a goal-conditioned learner's actor after every round, for rollout datasets
+        let last_task = tasks.last().copied();
+        let snapshots = matches!(self.cfg.mode, SacMode::MultiTask { .. });
         learner.run(&mut envs, target, |l, episode| {
             progress.steps.inc(episode.length);
             log.append(episode)?;
+            if snapshots && Some(episode.task) == last_task {
+                let path = snapshot_path(&self.dir, g, episode.episode);
+                save_snapshot(&path, &l.learner.actor_snapshot(), episode.episode)?;
+            }
             let at = l.env_steps();
             if below_budget(l) && at - saved >= self.cfg.checkpoint_every {
                 log.flush()?;

@@ -5,7 +5,8 @@
 mod common;
 
 use common::tiny;
-use data_gen::{Dataset, Quality, SacProgress, generate_sac};
+use data_gen::sac_rollouts::{RolloutPlan, snapshot_path};
+use data_gen::{Dataset, Quality, RolloutSizes, SacProgress, generate_sac};
 
 #[test]
 fn all_qualities_are_written_and_a_rerun_resumes() {
@@ -51,4 +52,57 @@ fn prompt_return(data: &Dataset, task: usize) -> f32 {
         .iter()
         .map(|e| e.ret())
         .sum()
+}
+
+/// Rollout datasets: each quality's episodes come from one policy per task (the medium
+/// snapshot, the final snapshot), of the asked size, with the same R_random in both, and a
+/// prompt set of further episodes. (Resuming is the engine's, `generate`'s unit test.)
+#[test]
+fn rollout_datasets_are_sampled_from_the_learners_snapshots() {
+    let root = tempfile::tempdir().unwrap();
+    let sizes = RolloutSizes {
+        episodes: 2,
+        prompt_episodes: 1,
+        random_episodes: 1,
+    };
+    let cfg = tiny().multi_task(2).unwrap().rollouts(Some(sizes));
+    let qualities = [Quality::Medium, Quality::Expert];
+    let bar = SacProgress::hidden();
+    let reports = generate_sac(&cfg, &qualities, root.path(), &bar).unwrap();
+    let plan: RolloutPlan =
+        serde_json::from_slice(&std::fs::read(root.path().join("rollouts.json")).unwrap()).unwrap();
+    assert_eq!(plan.tasks.len(), 40);
+    // 800 steps per task = 4 rounds of 200-step episodes; the middle of a 3-episode window
+    // in a 4-episode stream is round 1 or 2
+    for t in &plan.tasks {
+        assert_eq!((t.learner, t.expert_round), (t.task % 2, 3), "{t:?}");
+        assert!((1..=2).contains(&t.medium_round), "{t:?}");
+        for round in 0..4 {
+            assert!(snapshot_path(&root.path().join("streams"), t.learner, round).exists());
+        }
+    }
+    let episodes = |q: usize| {
+        let data = Dataset::open(&reports[q].dir).unwrap();
+        let m = data.manifest();
+        assert_eq!(
+            (m.generator.as_str(), m.tasks.len(), m.episodes_per_task),
+            ("sac-snapshot-rollout", 40, 2)
+        );
+        assert!(m.wall_seconds.is_some());
+        let prompt = data.prompts(7).unwrap().episodes();
+        let main = data.task(7).unwrap().episodes();
+        assert_eq!((main.len(), prompt.len()), (2, 1));
+        assert!(main.iter().all(|e| e.actions != prompt[0].actions));
+        main
+    };
+    let (medium, expert) = (episodes(0), episodes(1));
+    assert_ne!(medium[0].actions, expert[0].actions);
+    // sampled from the tanh-squashed policy, not uniform in [-1, 1]
+    assert!(expert[0].actions.iter().all(|a| a.abs() < 1.0));
+    let random_return = |q: usize| reports[q].manifest.tasks[7].random_return;
+    assert_eq!(random_return(0), random_return(1));
+
+    let per_task = tiny().rollouts(Some(sizes));
+    let err = generate_sac(&per_task, &[Quality::Expert], root.path(), &bar).unwrap_err();
+    assert!(err.to_string().contains("need multi-task mode"), "{err}");
 }

@@ -34,10 +34,18 @@ fn multi_task_cfg() -> SacGenConfig {
 /// time (which no two runs share).
 fn contents(root: &Path) -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();
-    for sub in ["random", "medium", "expert", "streams"] {
-        for entry in fs::read_dir(root.join(sub)).unwrap() {
+    let mut dirs: Vec<String> = ["random", "medium", "expert", "streams"]
+        .map(String::from)
+        .to_vec();
+    while let Some(sub) = dirs.pop() {
+        for entry in fs::read_dir(root.join(&sub)).unwrap() {
             let path = entry.unwrap().path();
             let name = format!("{sub}/{}", path.file_name().unwrap().to_string_lossy());
+            if path.is_dir() {
+                // the multi-task learners' policy snapshots
+                dirs.push(name);
+                continue;
+            }
             let bytes = fs::read(&path).unwrap();
             let value = match name.as_str() {
                 n if n.ends_with("manifest.json") => {
@@ -109,9 +117,13 @@ fn a_multi_task_run_stopped_mid_way_resumes_to_the_same_bytes() {
     let stream_files = fs::read_dir(whole.path().join("streams")).unwrap().count();
     assert_eq!(
         stream_files,
-        2 + 2 * 40 + 4,
-        "config, wall time, npz + json per task, a log per learner"
+        2 + 2 * 40 + 4 + 1,
+        "config, wall time, npz + json per task, a log per learner, the snapshots' directory"
     );
+    let rounds = fs::read_dir(whole.path().join("streams/actors/learner_03"))
+        .unwrap()
+        .count();
+    assert_eq!(rounds, 5, "one snapshot per round");
 
     let cut = tempfile::tempdir().unwrap();
     let streams = Streams::open(&cfg, cut.path()).unwrap();

@@ -54,6 +54,8 @@ impl MockProblem {
                     trajectory_steps: 2,
                     iterations: 1,
                     data: DataSource::Scripted,
+                    trajectories: 2,
+                    prompt_trajectories: 1,
                 },
                 physics_revision: "mock-s1-000000000000".into(),
             },

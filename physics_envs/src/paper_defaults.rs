@@ -1,8 +1,8 @@
 //! The paper's per-problem Decision-Transformer settings, kept in each problem's own task file
 //! (a `[paper]` table) so that a new problem states them instead of inheriting another's:
 //! the appendix tables "Problem-specific hyperparameters of Task-Learned-DT and
-//! Pure-Learned-DT", "... of Trajectory-DT" and the maximum training iterations of "Common
-//! hyperparameters" (Song et al., "A Minimalist Prompt for Zero-Shot Policy Learning").
+//! Pure-Learned-DT", "... of Trajectory-DT", the maximum training iterations of "Common
+//! hyperparameters" and "Number of trajectories per task" (Song et al., "A Minimalist Prompt for Zero-Shot Policy Learning").
 
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +33,11 @@ pub struct PaperDefaults {
     pub iterations: u64,
     /// Where the offline data come from.
     pub data: DataSource,
+    /// Episodes per task in each dataset (999 for Cheetah-Velocity, 1000 for Ant-Direction,
+    /// 100 for the others).
+    pub trajectories: usize,
+    /// Episodes per task in the separate Trajectory-DT prompt set (5 everywhere).
+    pub prompt_trajectories: usize,
 }
 
 impl PaperDefaults {
@@ -46,7 +51,8 @@ impl PaperDefaults {
     }
 
     /// Checks the values a model can be built from: L a positive multiple of 3 (one third
-    /// each before the return, state and action tokens), J, H and the iterations positive.
+    /// each before the return, state and action tokens), J, H, the iterations and the
+    /// dataset sizes positive.
     pub fn check(&self) -> Result<(), String> {
         if self.learned_prompt_len == 0 || !self.learned_prompt_len.is_multiple_of(3) {
             return Err(format!(
@@ -58,6 +64,8 @@ impl PaperDefaults {
             ("trajectory_episodes", self.trajectory_episodes as u64),
             ("trajectory_steps", self.trajectory_steps as u64),
             ("iterations", self.iterations),
+            ("trajectories", self.trajectories as u64),
+            ("prompt_trajectories", self.prompt_trajectories as u64),
         ] {
             if v == 0 {
                 return Err(format!("{name} = 0: must be positive"));
@@ -74,18 +82,18 @@ mod tests {
 
     #[test]
     fn every_problem_carries_the_papers_table() {
-        // (L, J, H, data) of the appendix tables, by problem.
+        // (L, J, H, data, trajectories per task) of the appendix tables, by problem.
         let expected = [
-            ("cheetah-vel", 15, 1, 5, DataSource::Sac),
-            ("ant-dir", 15, 1, 5, DataSource::Sac),
-            ("ml1-reach", 30, 1, 2, DataSource::Scripted),
-            ("ml1-push", 30, 1, 2, DataSource::Scripted),
-            ("ml1-pick-place", 15, 1, 2, DataSource::Scripted),
-            ("ml10", 30, 1, 2, DataSource::Scripted),
-            ("maze2d", 30, 1, 2, DataSource::Scripted),
+            ("cheetah-vel", 15, 1, 5, DataSource::Sac, 999),
+            ("ant-dir", 15, 1, 5, DataSource::Sac, 1000),
+            ("ml1-reach", 30, 1, 2, DataSource::Scripted, 100),
+            ("ml1-push", 30, 1, 2, DataSource::Scripted, 100),
+            ("ml1-pick-place", 15, 1, 2, DataSource::Scripted, 100),
+            ("ml10", 30, 1, 2, DataSource::Scripted, 100),
+            ("maze2d", 30, 1, 2, DataSource::Scripted, 100),
         ];
         assert_eq!(expected.len(), PROBLEM_IDS.len());
-        for (id, l, j, h, data) in expected {
+        for (id, l, j, h, data, n) in expected {
             let p = problem(id).unwrap().spec().paper;
             assert_eq!(
                 (
@@ -93,9 +101,19 @@ mod tests {
                     p.trajectory_episodes,
                     p.trajectory_steps,
                     p.iterations,
-                    p.data
+                    p.data,
+                    p.trajectories,
+                    p.prompt_trajectories,
                 ),
-                (l, j, h, if id == "ml10" { 15_500 } else { 6000 }, data),
+                (
+                    l,
+                    j,
+                    h,
+                    if id == "ml10" { 15_500 } else { 6000 },
+                    data,
+                    n,
+                    5
+                ),
                 "{id}"
             );
         }
@@ -115,6 +133,8 @@ mod tests {
             trajectory_steps: 2,
             iterations: 10,
             data: DataSource::Scripted,
+            trajectories: 100,
+            prompt_trajectories: 5,
         };
         let err = bad
             .checked("assets/x/tasks.toml", "paper")

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use data_gen::{
-    GenConfig, GenReport, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
+    GenConfig, GenReport, Quality, RolloutSizes, SacGenConfig, generate, generate_sac,
+    learns_with_sac,
 };
 use physics_envs::{EpisodeEnd, RewardVariant};
 
@@ -43,12 +44,18 @@ pub struct GenArgs {
     /// an episode); a killed run resumes from the last checkpoints.
     #[arg(long, default_value_t = 10_000)]
     checkpoint_every: u64,
-    /// Episodes per task (paper: 100 for maze2d).
-    #[arg(long, default_value_t = 100)]
-    episodes: usize,
-    /// Episodes per task in the separate Trajectory-DT prompt set.
-    #[arg(long, default_value_t = 5)]
-    prompt_episodes: usize,
+    /// Episodes per task; default: the paper's (999 cheetah-vel, 1000 ant-dir, 100 the
+    /// others). For SAC data, the size of the rollouts (see --sac-datasets).
+    #[arg(long)]
+    episodes: Option<usize>,
+    /// Episodes per task in the separate Trajectory-DT prompt set; default: the paper's (5).
+    #[arg(long)]
+    prompt_episodes: Option<usize>,
+    /// How SAC medium and expert datasets are made: rollouts (of the learners' policy
+    /// snapshots, the paper's size; the default preset's) or windows (20 + 5 consecutive
+    /// episodes of each learner's own stream; the quick preset's and per-task mode's).
+    #[arg(long, value_enum)]
+    sac_datasets: Option<SacDatasets>,
     /// Uniform-random episodes per task behind R_random of the normalised score.
     #[arg(long, default_value_t = 100)]
     random_episodes: usize,
@@ -70,12 +77,21 @@ pub struct GenArgs {
     out: PathBuf,
 }
 
+/// `--sac-datasets`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SacDatasets {
+    /// Rollouts of the learners' policy snapshots (`data_gen::sac_rollouts`).
+    Rollouts,
+    /// Windows of the learners' streams (`data_gen::sac_stream`).
+    Windows,
+}
+
 /// `--quality`: one of the paper's three, or all three of a SAC stream.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum GenQuality {
-    /// The problem's expert: scripted, or the last window of a SAC stream.
+    /// The problem's expert: scripted, or a SAC learner's final policy.
     Expert,
-    /// The window of a SAC stream half-way between random and expert.
+    /// A SAC learner's policy half-way between random and expert.
     Medium,
     /// Uniform-random actions.
     Random,
@@ -112,9 +128,10 @@ pub fn run(args: &GenArgs) -> anyhow::Result<()> {
             args.env
         );
     };
+    let paper = physics_envs::problem(&args.env)?.spec().paper;
     let mut cfg = GenConfig::new(&args.env, quality)
-        .episodes(args.episodes)
-        .prompt_episodes(args.prompt_episodes)
+        .episodes(args.episodes.unwrap_or(paper.trajectories))
+        .prompt_episodes(args.prompt_episodes.unwrap_or(paper.prompt_trajectories))
         .random_episodes(args.random_episodes)
         .seed(args.seed);
     if let Some(r) = reward {
@@ -139,6 +156,28 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
         .checkpoint_every(args.checkpoint_every);
     if let Some(steps) = args.steps_per_task {
         cfg = cfg.steps_per_task(steps);
+    }
+    match args.sac_datasets {
+        Some(SacDatasets::Windows) => cfg = cfg.rollouts(None),
+        Some(SacDatasets::Rollouts) if cfg.rollouts.is_none() => {
+            let paper = physics_envs::problem(&args.env)?.spec().paper;
+            cfg = cfg.rollouts(Some(RolloutSizes {
+                episodes: paper.trajectories,
+                prompt_episodes: paper.prompt_trajectories,
+                random_episodes: args.random_episodes,
+            }));
+        }
+        _ => {}
+    }
+    if let Some(sizes) = cfg.rollouts.as_mut() {
+        sizes.episodes = args.episodes.unwrap_or(sizes.episodes);
+        sizes.prompt_episodes = args.prompt_episodes.unwrap_or(sizes.prompt_episodes);
+        sizes.random_episodes = args.random_episodes;
+    } else if args.episodes.is_some() || args.prompt_episodes.is_some() {
+        anyhow::bail!(
+            "--episodes and --prompt-episodes size SAC rollout datasets; stream windows have the \
+             preset's size (20 + 5 per task, quick 2 + 1)"
+        );
     }
     if let Some(r) = reward {
         cfg = cfg.reward(r);

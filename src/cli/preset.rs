@@ -13,8 +13,12 @@ use serde::Serialize;
 pub struct Preset {
     /// Name (`quick` or `paper`).
     pub name: &'static str,
-    /// Expert episodes per task in the dataset.
-    pub gen_episodes: usize,
+    /// Expert episodes per task in the dataset (`None`: the paper's, per problem).
+    pub gen_episodes: Option<usize>,
+    /// Whether SAC problems (cheetah-vel, ant-dir) get the paper's dataset size, rolled out
+    /// from the learners' policy snapshots, or the learners' stream windows of 20 + 5 episodes
+    /// per task (`data_gen::sac_rollouts`).
+    pub sac_rollouts: bool,
     /// Training iterations (None: the paper's per-problem value).
     pub iterations: Option<u64>,
     /// Gradient steps per iteration.
@@ -38,13 +42,15 @@ pub struct Preset {
 }
 
 impl Preset {
-    /// The paper: 100 episodes per task, 6000 iterations × 10 steps, 16 segments per task,
+    /// The paper: its dataset sizes (100 episodes per task, 999 and 1000 for the locomotion
+    /// problems), 6000 iterations × 10 steps, 16 segments per task,
     /// warm-up 10⁴, H = 128, 3 layers, K = 20, evaluation every 500 iterations with 20
     /// episodes per task, seeds 1, 6, 8 (appendix "Hyperparameters").
     pub fn paper() -> Self {
         Self {
             name: "paper",
-            gen_episodes: 100,
+            gen_episodes: None,
+            sac_rollouts: true,
             iterations: None,
             steps_per_iter: 10,
             batch_per_task: 16,
@@ -64,12 +70,15 @@ impl Preset {
     /// three blocks), the schedule (200 iterations × 5 steps, 1000 steps instead of 60 000,
     /// so 167 warm-up steps), the evaluation (10 episodes per unseen task, 4 per seen task,
     /// curves every 20 iterations with 2) and the seeds (1 only). The dataset and the prompts
-    /// are the paper's. At K = 20 and 16 segments per task a step costs about 13× the old
+    /// are the paper's, except the locomotion data: the SAC learners' stream windows of 20 + 5
+    /// episodes per task instead of 999 or 1000 rolled out (about 40 minutes more of
+    /// generation per problem). At K = 20 and 16 segments per task a step costs about 13× the old
     /// quick preset's (K = 3, 8 segments), hence the small model and short schedule.
     pub fn quick() -> Self {
         Self {
             name: "quick",
-            gen_episodes: 100,
+            gen_episodes: None,
+            sac_rollouts: false,
             iterations: Some(200),
             steps_per_iter: 5,
             batch_per_task: 16,
@@ -89,7 +98,8 @@ impl Preset {
     pub fn smoke() -> Self {
         Self {
             name: "smoke",
-            gen_episodes: 3,
+            gen_episodes: Some(3),
+            sac_rollouts: false,
             iterations: Some(4),
             steps_per_iter: 2,
             batch_per_task: 2,

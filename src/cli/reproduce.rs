@@ -210,8 +210,34 @@ impl Study {
         let m = ds.manifest();
         let matches = m.problem == *problem
             && m.quality == "expert"
-            && (self.sac || m.episodes_per_task == self.preset.gen_episodes);
+            && m.episodes_per_task == self.gen_episodes()?;
         Ok(matches.then_some(ds))
+    }
+
+    /// The SAC generation of this study's locomotion data: the default multi-task preset
+    /// (`smoke`: the quick one), rolled out to the paper's size if the preset says so.
+    fn sac_config(&self) -> anyhow::Result<SacGenConfig> {
+        let sac_preset = if self.preset.name == "smoke" {
+            "quick"
+        } else {
+            "default"
+        };
+        let cfg = SacGenConfig::preset(&self.args.env, sac_preset, "multi-task", 2)?;
+        Ok(if self.preset.sac_rollouts {
+            cfg
+        } else {
+            cfg.rollouts(None)
+        })
+    }
+
+    /// Expert episodes per task of this study's dataset.
+    fn gen_episodes(&self) -> anyhow::Result<usize> {
+        if self.sac {
+            let cfg = self.sac_config()?;
+            return Ok(cfg.rollouts.map_or(cfg.episodes, |r| r.episodes));
+        }
+        let paper = physics_envs::problem(&self.args.env)?.spec().paper;
+        Ok(self.preset.gen_episodes.unwrap_or(paper.trajectories))
     }
 
     /// The study's data for a job that may not generate it (a shard, one run, the report).
@@ -231,7 +257,7 @@ impl Study {
 
     /// The study's dataset, generated under the data lock unless a matching one is there.
     /// SAC problems get a whole generation root (`streams/`, `{random,medium,expert}/`) from
-    /// the default multi-task preset (`smoke`: the quick one).
+    /// [`Self::sac_config`].
     fn ensure_data(&self) -> anyhow::Result<Dataset> {
         if self.args.data.is_some() {
             return self.existing_data();
@@ -243,18 +269,13 @@ impl Study {
         let problem = &self.args.env;
         let start = Instant::now();
         if self.sac {
-            let sac_preset = if self.preset.name == "smoke" {
-                "quick"
-            } else {
-                "default"
-            };
-            let cfg = SacGenConfig::preset(problem, sac_preset, "multi-task", 2)?;
+            let cfg = self.sac_config()?;
             let progress = sac_bars();
             generate_sac(&cfg, &[Quality::Expert], &self.data, &progress)?;
             progress.steps.finish_and_clear();
             progress.tasks.finish_and_clear();
         } else {
-            let cfg = GenConfig::new(problem, Quality::Expert).episodes(self.preset.gen_episodes);
+            let cfg = GenConfig::new(problem, Quality::Expert).episodes(self.gen_episodes()?);
             let progress = bar(0, "gen episodes");
             generate(&cfg, &self.data, &progress)?;
             progress.finish_and_clear();

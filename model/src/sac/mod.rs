@@ -9,6 +9,7 @@ mod learner;
 mod losses;
 mod mlp;
 mod replay;
+mod snapshot;
 mod state;
 #[cfg(test)]
 mod tests;
@@ -20,4 +21,5 @@ pub use learner::{Sac, SacMetrics};
 pub use losses::{LossWorkspace, actor_loss, alpha_loss, critic_loss};
 pub use mlp::{Mlp, MlpCache};
 pub use replay::{ReplayBatch, ReplayBuffer};
+pub use snapshot::ActorSnapshot;
 pub use state::StateFile;

@@ -23,6 +23,7 @@ use serde::Serialize;
 
 use crate::dataset::MANIFEST;
 use crate::sac_gen::SacMode;
+use crate::sac_rollouts::RolloutPlan;
 use crate::{DataError, Dataset, Episode, Quality, SacGenConfig};
 
 /// Largest passing cheetah-vel tracking error, m/s (issue 6).
@@ -163,7 +164,8 @@ pub struct DataSummary {
     pub problem: String,
     /// The qualities found, in the order random, medium, expert.
     pub qualities: Vec<Quality>,
-    /// Generator of the datasets (the first found).
+    /// Generators of the datasets, each with its qualities when they differ
+    /// (`uniform-random (random), sac-snapshot-rollout (medium, expert)`).
     pub generator: String,
     /// Reward variant.
     pub reward: RewardVariant,
@@ -180,8 +182,41 @@ pub struct DataSummary {
     /// The SAC generation's settings (`ROOT/streams/config.json`), if `root` is a generation
     /// root.
     pub sac: Option<SacGenConfig>,
+    /// Which policy snapshots the medium and expert episodes were rolled out from
+    /// (`ROOT/rollouts.json`), if the datasets are rollouts.
+    pub rollouts: Option<RolloutPlan>,
     /// Per-task rows, in task-index order.
     pub tasks: Vec<TaskSummary>,
+}
+
+/// The datasets' generators: one name if all share it, else each with its qualities.
+fn generators(datasets: &[(Quality, Dataset)]) -> String {
+    let mut by_name: Vec<(&str, Vec<String>)> = Vec::new();
+    for (q, d) in datasets {
+        let name = d.manifest().generator.as_str();
+        match by_name.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, qs)) => qs.push(q.to_string()),
+            None => by_name.push((name, vec![q.to_string()])),
+        }
+    }
+    if let [(name, _)] = by_name.as_slice() {
+        return (*name).to_string();
+    }
+    by_name
+        .iter()
+        .map(|(n, qs)| format!("{n} ({})", qs.join(", ")))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `path` parsed as JSON, if the file exists.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Option<T>, DataError> {
+    match std::fs::read(path) {
+        Ok(bytes) => serde_json::from_slice(&bytes)
+            .map(Some)
+            .map_err(|e| DataError::malformed(path, e.to_string())),
+        Err(_) => Ok(None),
+    }
 }
 
 /// The datasets of `root`: `root` itself if it holds a manifest, else whichever of
@@ -275,20 +310,13 @@ pub fn summarize(root: &Path) -> Result<DataSummary, DataError> {
         .iter()
         .filter_map(|t| t.behaviour.map(|b| b.pass))
         .collect();
-    let config = root.join("streams").join("config.json");
-    let sac = match std::fs::read(&config) {
-        Ok(bytes) => Some(
-            serde_json::from_slice(&bytes)
-                .map_err(|e| DataError::malformed(&config, e.to_string()))?,
-        ),
-        Err(_) => None,
-    };
     Ok(DataSummary {
-        sac,
+        sac: read_json(&root.join("streams").join("config.json"))?,
+        rollouts: read_json(&root.join("rollouts.json"))?,
         root: root.to_path_buf(),
         problem: first.problem.clone(),
         qualities: datasets.iter().map(|(q, _)| *q).collect(),
-        generator: first.generator.clone(),
+        generator: generators(&datasets),
         reward: first.reward,
         seed: first.seed,
         episodes_per_task: first.episodes_per_task,
@@ -344,6 +372,16 @@ impl DataSummary {
                 sac.steps_per_task, sac.sac.hidden, sac.sac.batch_size, sac.sac.learning_starts
             );
         }
+        if let Some(plan) = &self.rollouts {
+            let last = plan.tasks.iter().map(|t| t.expert_round).max().unwrap_or(0);
+            let _ = writeln!(
+                out,
+                "Medium and expert episodes are rollouts of the learners' policy snapshots, \
+                 sampling π(·|s): expert the final one (after round {last}, counting from 0), \
+                 medium the one of the `medium snapshot` column, taken at the middle of the \
+                 task's medium stream window (`rollouts.json`)."
+            );
+        }
         let wall = self
             .wall_seconds
             .map_or_else(|| "not recorded".to_string(), duration);
@@ -359,6 +397,9 @@ impl DataSummary {
         if let Some(kind) = self.behaviour_kind {
             header.push(kind.header());
             header.push("pass".into());
+        }
+        if self.rollouts.is_some() {
+            header.push("medium snapshot (round)".into());
         }
         let _ = writeln!(out, "| {} |", header.join(" | "));
         let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
@@ -383,6 +424,10 @@ impl DataSummary {
                     }
                     None => row.extend(["—".to_string(), "—".to_string()]),
                 }
+            }
+            if let Some(plan) = &self.rollouts {
+                let round = plan.tasks.iter().find(|p| p.task == t.index);
+                row.push(round.map_or_else(|| "—".into(), |p| p.medium_round.to_string()));
             }
             let _ = writeln!(out, "| {} |", row.join(" | "));
         }

@@ -102,6 +102,15 @@ fn rollout_datasets_are_sampled_from_the_learners_snapshots() {
     let random_return = |q: usize| reports[q].manifest.tasks[7].random_return;
     assert_eq!(random_return(0), random_return(1));
 
+    let summary = data_gen::summarize(root.path()).unwrap();
+    assert_eq!(summary.generator, "sac-snapshot-rollout");
+    assert_eq!(summary.rollouts.as_ref(), Some(&plan));
+    let md = summary.to_markdown();
+    assert!(
+        md.contains("medium snapshot (round)") && md.contains("after round 3"),
+        "{md}"
+    );
+
     let per_task = tiny().rollouts(Some(sizes));
     let err = generate_sac(&per_task, &[Quality::Expert], root.path(), &bar).unwrap_err();
     assert!(err.to_string().contains("need multi-task mode"), "{err}");

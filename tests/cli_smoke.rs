@@ -134,7 +134,7 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
     );
     fails_with_one_line(
         &["gen", "--env", "ml10", "--quality", "medium", "--out", out],
-        "no medium generator for 'ml10'",
+        "ml10 has no medium quality",
     );
     fails_with_one_line(
         &["gen", "--env", "maze2d", "--quality", "great", "--out", out],

@@ -7,17 +7,16 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use physics_envs::seeding::derive_seed;
-use physics_envs::tasks::maze_goal::Maze2d;
-use physics_envs::tasks::ml10::MetaTask;
-use physics_envs::{EnvOptions, EpisodeEnd, Problem, ProblemSpec, RewardVariant, Task, problem};
+use physics_envs::{
+    DataSource, EnvOptions, EpisodeEnd, Problem, ProblemSpec, RewardVariant, Task, problem,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::Staging;
-use crate::experts::metaworld::{MetaWorldExpert, ScriptedTask};
-use crate::experts::waypoint::WaypointExpert;
 use crate::manifest::FORMAT_VERSION;
-use crate::policy::{Policy, UniformRandom};
+use crate::policy::{PolicyFactory, UniformRandom};
+use crate::recipe::recipe;
 use crate::rollout::run_episode;
 use crate::{DataError, Episode, Manifest, TaskArrays, TaskRecord, npz};
 
@@ -160,10 +159,6 @@ pub struct GenReport {
     pub seconds: f64,
 }
 
-/// Builds a fresh policy for one episode of the task with this index (ML10's expert depends
-/// on the task's meta-task, a SAC rollout's snapshot on the task's learner).
-pub(crate) type PolicyFactory = Box<dyn Fn(usize) -> Result<Box<dyn Policy>, DataError> + Sync>;
-
 /// Where a generation's main and prompt episodes come from.
 pub(crate) struct Source {
     /// The policy of each task's episodes.
@@ -188,52 +183,39 @@ impl Source {
     }
 }
 
-/// The policy that produces `quality` data for `problem`.
+/// The policy that produces `quality` data for `problem`: uniform random, or the scripted
+/// expert of its [`crate::recipe`] (SAC data have their own engine, [`crate::generate_sac`]).
 pub(crate) fn policy_for(problem: &dyn Problem, quality: Quality) -> Result<Source, DataError> {
-    let act_dim = problem.spec().act_dim;
-    let id = problem.spec().id.as_str();
-    match (id, quality) {
-        (_, Quality::Random) => Ok(Source::fixed(
+    let spec = problem.spec();
+    let (id, act_dim) = (spec.id.as_str(), spec.act_dim);
+    if quality == Quality::Random {
+        return Ok(Source::fixed(
             Box::new(move |_| Ok(Box::new(UniformRandom::new(act_dim, -1.0, 1.0)))),
             "uniform-random",
             false,
-        )),
-        ("maze2d", Quality::Expert) => {
-            let layout = Maze2d::load()?.layout().clone();
-            Ok(Source::fixed(
-                Box::new(move |_| Ok(Box::new(WaypointExpert::new(layout.clone())))),
-                "d4rl-waypoint-controller",
-                true,
-            ))
-        }
-        ("maze2d", Quality::Medium) => Err(DataError::Invalid(
-            "maze2d has no medium quality: the paper trains maze2d on the waypoint expert only (available: expert, random)".into(),
-        )),
-        ("ml1-reach" | "ml1-push" | "ml1-pick-place", Quality::Expert) => {
-            let task = match id {
-                "ml1-reach" => ScriptedTask::Reach,
-                "ml1-push" => ScriptedTask::Push,
-                _ => ScriptedTask::PickPlace,
-            };
-            Ok(Source::fixed(
-                Box::new(move |_| Ok(Box::new(MetaWorldExpert::new(task)))),
-                "metaworld-scripted-policy",
-                false,
-            ))
-        }
-        ("ml10", Quality::Expert) => Ok(Source::fixed(
-            Box::new(|task| {
-                let meta = MetaTask::of_task(task)
-                    .ok_or_else(|| DataError::Invalid(format!("ml10 has no task {task}")))?;
-                Ok(Box::new(MetaWorldExpert::new(ScriptedTask::for_meta_task(
-                    meta,
-                ))))
-            }),
-            "metaworld-scripted-policy",
-            false,
-        )),
-        (id, q) => Err(DataError::Invalid(format!("no {q} generator for '{id}' yet"))),
+        ));
     }
+    if spec.paper.data == DataSource::Sac {
+        return Err(DataError::Invalid(format!(
+            "{id}'s {quality} data come from SAC learners (mpdt gen --quality {quality} trains them)"
+        )));
+    }
+    if quality == Quality::Medium {
+        return Err(DataError::Invalid(format!(
+            "{id} has no medium quality: its data come from a scripted expert (available: \
+             expert, random)"
+        )));
+    }
+    let expert = recipe(id).and_then(|r| r.expert).ok_or_else(|| {
+        DataError::Invalid(format!(
+            "no scripted expert for '{id}': register one with data_gen::recipe::register_recipe"
+        ))
+    })?;
+    Ok(Source::fixed(
+        (expert.build)(problem)?,
+        expert.name,
+        expert.reports_solved,
+    ))
 }
 
 /// Kinds of episodes, the second element of every episode's seed path.
@@ -596,7 +578,9 @@ pub(crate) fn generate_from(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use physics_envs::tasks::ml10::{Ml10, TASKS_PER_META_TASK};
+    use crate::experts::metaworld::{MetaWorldExpert, ScriptedTask};
+    use crate::policy::Policy;
+    use physics_envs::tasks::ml10::{MetaTask, Ml10, TASKS_PER_META_TASK};
 
     /// ML10's generator drives every task with its own meta-task's scripted expert.
     #[test]

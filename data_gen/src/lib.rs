@@ -13,6 +13,7 @@ pub mod generate;
 pub mod manifest;
 pub mod npz;
 pub mod policy;
+pub mod recipe;
 pub mod rollout;
 pub mod sac_checkpoint;
 pub mod sac_gen;

@@ -4,6 +4,12 @@ use physics_envs::Privileged;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::DataError;
+
+/// Builds a fresh policy for one episode of the task with this index (ML10's expert depends
+/// on the task's meta-task, a SAC rollout's snapshot on the task's learner).
+pub type PolicyFactory = Box<dyn Fn(usize) -> Result<Box<dyn Policy>, DataError> + Sync>;
+
 /// Something that acts in an environment, given the observation and the privileged state
 /// (only experts read the latter).
 pub trait Policy: Send {

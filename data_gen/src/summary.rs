@@ -46,13 +46,9 @@ pub enum BehaviourKind {
 }
 
 impl BehaviourKind {
-    /// The metric of `problem`, if it has one.
+    /// The metric of `problem`, if its [`crate::recipe`] has one.
     pub fn of(problem: &str) -> Option<Self> {
-        match problem {
-            "cheetah-vel" => Some(Self::TrackingError),
-            "ant-dir" => Some(Self::DirectionalSpeed),
-            _ => None,
-        }
+        crate::recipe::recipe(problem).and_then(|r| r.criterion)
     }
 
     /// The pass threshold, m/s.

@@ -29,7 +29,7 @@ pub enum EnvError {
 /// A problem or one of its assets could not be provided.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ProblemError {
-    /// The id is not one of [`crate::PROBLEM_IDS`].
+    /// The id is not registered ([`crate::problem_ids`]).
     #[error("unknown problem '{id}' (known: {known})")]
     Unknown {
         /// The id asked for.
@@ -37,6 +37,9 @@ pub enum ProblemError {
         /// The known ids, comma separated.
         known: String,
     },
+    /// A registration was refused (the id is taken).
+    #[error("problem registry: {0}")]
+    Registry(String),
     /// An asset file is malformed.
     #[error("asset {file}: {message}")]
     Asset {

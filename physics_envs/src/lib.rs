@@ -15,6 +15,7 @@ pub mod maze_layout;
 pub mod mutation;
 pub mod paper_defaults;
 pub mod problem;
+pub mod registry;
 pub mod revision;
 pub mod robots;
 pub mod seeding;
@@ -29,6 +30,6 @@ pub use maze_layout::MazeLayout;
 pub use paper_defaults::{DataSource, PaperDefaults};
 pub use problem::{
     EnvOptions, PROBLEM_IDS, PROBLEMS, Problem, ProblemEntry, ProblemSpec, RewardVariant, Split,
-    Task, problem,
+    Task, problem, problem_ids, register_problem,
 };
 pub use vec_env::VecEnv;

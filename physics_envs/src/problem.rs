@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::delayed_reward::DelayedReward;
 use crate::episode_end::{EndAtSuccess, EpisodeEnd};
 use crate::paper_defaults::PaperDefaults;
+use crate::registry::{Entry, Registry};
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
@@ -17,7 +18,8 @@ use crate::{Env, ProblemError};
 
 /// One entry of the problem registry: an id and how to build the problem. Everything else a
 /// problem declares (dimensions, tasks, splits, the paper's defaults and its data source) comes
-/// from its own task file in `assets/` when it is built.
+/// from its own task file when it is built. A problem defined in another crate joins the
+/// registry with [`register_problem`].
 #[derive(Clone, Copy)]
 pub struct ProblemEntry {
     /// Registry id, e.g. `maze2d`.
@@ -65,7 +67,27 @@ pub const PROBLEMS: [ProblemEntry; 7] = [
     },
 ];
 
-/// The registry's ids, in its order.
+impl Entry for ProblemEntry {
+    fn id(&self) -> &'static str {
+        self.id
+    }
+}
+
+/// The built-in problems and those registered at run time.
+static REGISTRY: Registry<ProblemEntry> = Registry::new(&PROBLEMS);
+
+/// Adds a problem to the registry, so that [`problem`] (and with it data generation, training
+/// and evaluation) finds it by id; an id already taken is refused.
+pub fn register_problem(entry: ProblemEntry) -> Result<(), ProblemError> {
+    REGISTRY.register(entry).map_err(ProblemError::Registry)
+}
+
+/// Every registered id: the built-in ones ([`PROBLEM_IDS`]) first.
+pub fn problem_ids() -> Vec<&'static str> {
+    REGISTRY.ids()
+}
+
+/// The built-in problems' ids, in the registry's order.
 pub const PROBLEM_IDS: [&str; PROBLEMS.len()] = {
     let mut ids = [""; PROBLEMS.len()];
     let mut i = 0;
@@ -291,16 +313,20 @@ pub trait Problem: Send + Sync {
     fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError>;
 }
 
-/// Looks a problem up by id in [`PROBLEMS`] and builds it.
+/// Looks a problem up by id in the registry and builds it.
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
-    let entry = PROBLEMS
-        .iter()
-        .find(|e| e.id == id)
-        .ok_or_else(|| ProblemError::Unknown {
-            id: id.to_string(),
-            known: PROBLEM_IDS.join(", "),
-        })?;
-    (entry.load)()
+    let entry = REGISTRY.find(id).ok_or_else(|| ProblemError::Unknown {
+        id: id.to_string(),
+        known: problem_ids().join(", "),
+    })?;
+    let loaded = (entry.load)()?;
+    if loaded.spec().id != id {
+        return Err(ProblemError::Registry(format!(
+            "'{id}' builds a problem whose spec says id '{}'",
+            loaded.spec().id
+        )));
+    }
+    Ok(loaded)
 }
 
 #[cfg(test)]
@@ -321,10 +347,56 @@ mod tests {
             );
         }
         let err = problem("hopper").err().unwrap();
+        assert!(!problem_ids().contains(&"hopper"));
         assert!(
             err.to_string().contains("unknown problem 'hopper'")
                 && err.to_string().contains("ml10"),
             "{err}"
         );
+    }
+
+    /// maze2d under another id: what a crate outside the workspace registers.
+    struct Renamed(Maze2d, ProblemSpec);
+
+    impl Problem for Renamed {
+        fn spec(&self) -> &ProblemSpec {
+            &self.1
+        }
+
+        fn make_env(&self, task: usize, options: EnvOptions) -> Result<Box<dyn Env>, ProblemError> {
+            self.0.make_env(task, options)
+        }
+    }
+
+    fn renamed() -> Result<Box<dyn Problem>, ProblemError> {
+        let maze = Maze2d::load()?;
+        let mut spec = maze.spec().clone();
+        spec.id = "maze2d-registered".into();
+        Ok(Box::new(Renamed(maze, spec)))
+    }
+
+    #[test]
+    fn a_problem_registered_at_run_time_is_found_by_id() {
+        let entry = ProblemEntry {
+            id: "maze2d-registered",
+            load: renamed,
+        };
+        register_problem(entry).unwrap();
+        assert_eq!(problem_ids().last(), Some(&"maze2d-registered"));
+        let p = problem("maze2d-registered").unwrap();
+        assert_eq!(p.spec().tasks.len(), 26);
+        assert!(p.make_env(0, EnvOptions::default()).is_ok());
+        let again = register_problem(entry).unwrap_err().to_string();
+        assert!(
+            again.contains("'maze2d-registered' is already registered"),
+            "{again}"
+        );
+        let liar = ProblemEntry {
+            id: "maze2d-liar",
+            load: || boxed(Maze2d::load()),
+        };
+        register_problem(liar).unwrap();
+        let err = problem("maze2d-liar").err().unwrap().to_string();
+        assert!(err.contains("spec says id 'maze2d'"), "{err}");
     }
 }

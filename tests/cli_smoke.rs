@@ -434,3 +434,80 @@ fn a_corrupted_checkpoint_is_refused_by_eval_and_training_resume() {
         "nothing overwritten"
     );
 }
+
+/// A run on random data finds the expert dataset beside it in a generation root, keeps a copy
+/// of its manifest, and evaluates against it after the data are gone; without one it is refused.
+#[test]
+fn a_run_on_random_data_is_scored_against_the_expert_references() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = |q: &str| root.path().join(q).to_str().unwrap().to_string();
+    for q in ["expert", "random"] {
+        let out = dir(q);
+        let args = [
+            "gen",
+            "--env",
+            "maze2d",
+            "--quality",
+            q,
+            "--episodes",
+            "2",
+            "--prompt-episodes",
+            "1",
+            "--random-episodes",
+            "2",
+            "--out",
+            &out,
+        ];
+        let ok = mpdt(&args);
+        assert!(ok.status.success(), "{}", stderr(&ok));
+    }
+    let run = root.path().join("run");
+    let (data, r) = (dir("random"), run.to_str().unwrap());
+    let train = [
+        "train",
+        "--data",
+        &data,
+        "--method",
+        "task-dt",
+        "--iters",
+        "2",
+        "--steps-per-iter",
+        "1",
+        "--batch-per-task",
+        "1",
+        "--hidden",
+        "16",
+        "--layers",
+        "1",
+        "--out",
+        r,
+    ];
+    let ok = mpdt(&train);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(
+        config.contains("refs = ") && config.contains("expert"),
+        "{config}"
+    );
+    assert!(run.join("eval-refs/manifest.json").exists());
+    let away = root.path().join("away");
+    std::fs::rename(dir("expert"), &away).unwrap();
+    let ok = mpdt(&["eval", "--run", r, "--episodes", "1", "--json"]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    let refs: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.join("eval-refs/manifest.json")).unwrap())
+            .unwrap();
+    let task = v["per_task"][0]["index"].as_u64().unwrap() as usize;
+    assert_eq!(
+        v["per_task"][0]["target_return"].as_f64().unwrap() as f32,
+        refs["tasks"][task]["return_max"].as_f64().unwrap() as f32
+    );
+    let other = root.path().join("other");
+    let mut args = train.to_vec();
+    *args.last_mut().unwrap() = other.to_str().unwrap();
+    fails_with_one_line(
+        &args,
+        "random data are scored against an expert dataset's returns",
+    );
+}

@@ -193,7 +193,7 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
     let (_, stats) = dataset.training_set(run.state_stats)?;
     let policy = model::Policy::new(model, stats, run.train.clone());
     let trajectory = run.train.model.prompt.prompt_steps() > 0;
-    let inputs = EvalInputs::load(&dataset, Split::Test, trajectory)?;
+    let inputs = EvalInputs::load(&dataset, None, Split::Test, trajectory)?;
     let start = Instant::now();
     let out = inputs.rollout(&m.problem, policy, args.episodes, 0)?;
     let seconds = start.elapsed().as_secs_f64();

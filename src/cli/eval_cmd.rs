@@ -11,7 +11,7 @@ use eval::{EvalResults, EvalTask, RolloutConfig, RolloutOutput, ScoreRefs, rollo
 use model::{Policy, TaskData};
 use physics_envs::{EnvOptions, Split};
 
-use super::train::{eval_data_path, load_run_config};
+use super::train::{eval_data_path, eval_refs_path, load_run_config};
 
 /// Options of `mpdt eval`.
 #[derive(Debug, Args)]
@@ -23,6 +23,10 @@ pub struct EvalArgs {
     /// own copy in `RUN/eval-data`, else the dataset it was trained on).
     #[arg(long)]
     data: Option<PathBuf>,
+    /// The expert dataset whose references score a run trained on medium or random data
+    /// (default: the run's copy in `RUN/eval-refs`, else the `--refs` it was trained with).
+    #[arg(long)]
+    refs: Option<PathBuf>,
     /// The tasks: test (unseen, zero-shot) or train (seen).
     #[arg(long, value_enum, default_value_t = Split::Test)]
     split: Split,
@@ -50,24 +54,54 @@ impl EvalInputs {
     /// R_expert and the target return are the task's best stored expert return
     /// (`return_max`), R_random the mean of the manifest's uniform-random episodes; the
     /// episodes end as the dataset's did (`episode_end`), as the author's evaluation does.
-    pub fn load(dataset: &Dataset, split: Split, with_prompts: bool) -> anyhow::Result<Self> {
+    /// `refs` is the expert dataset those references come from when `dataset` is of another
+    /// quality (the author's `return_info` always comes from the expert data, whatever the
+    /// training data: `compute_max_return_random_return` in mengsong16/prompt_dt's
+    /// `prompt_utils.py`); the prompts still come from `dataset`.
+    pub fn load(
+        dataset: &Dataset,
+        refs: Option<&Dataset>,
+        split: Split,
+        with_prompts: bool,
+    ) -> anyhow::Result<Self> {
         let m = dataset.manifest();
+        let reference = refs.unwrap_or(dataset);
+        let r = reference.manifest();
         anyhow::ensure!(
-            m.quality == "expert",
-            "{}: evaluation scores against the expert dataset's best return; this dataset is '{}' quality",
+            r.quality == "expert",
+            "{}: evaluation scores against an expert dataset's best return; this dataset is \
+             '{}' quality (pass the expert dataset with --refs)",
+            reference.dir().display(),
+            r.quality
+        );
+        let same_tasks = r
+            .tasks
+            .iter()
+            .map(|t| (t.index, t.split))
+            .eq(m.tasks.iter().map(|t| (t.index, t.split)));
+        anyhow::ensure!(
+            r.problem == m.problem && same_tasks && r.reward == m.reward,
+            "{}: references for {} ({} tasks, {} reward), not for the {} data of {} ({} tasks, \
+             {} reward)",
+            reference.dir().display(),
+            r.problem,
+            r.tasks.len(),
+            r.reward,
+            m.problem,
             dataset.dir().display(),
-            m.quality
+            m.tasks.len(),
+            m.reward
         );
         let indices = dataset.split_indices(split);
         let tasks = indices
             .iter()
             .map(|&i| {
-                let r = m.task(i).expect("split indices come from the manifest");
+                let t = r.task(i).expect("the references hold the same tasks");
                 EvalTask::expert(
                     i,
                     ScoreRefs {
-                        random: r.random_return,
-                        expert: r.return_max,
+                        random: t.random_return,
+                        expert: t.return_max,
                     },
                 )
             })
@@ -172,16 +206,23 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         None => config.data.clone(),
     };
     let dataset = Dataset::open(&data)?;
-    // `mpdt train` checked it when the run started; the data may have been regenerated since
+    let kept_refs = eval_refs_path(&args.run);
+    let refs = match &args.refs {
+        Some(dir) => Some(dir.clone()),
+        None if kept_refs.join(data_gen::dataset::MANIFEST).exists() => Some(kept_refs),
+        None => config.refs.clone(),
+    };
+    let refs = refs.map(Dataset::open).transpose()?;
+    // `mpdt train` checked them when the run started; the data may have been regenerated since
     let spec = physics_envs::problem(&config.problem)?;
-    dataset
-        .manifest()
-        .check_physics(spec.spec(), dataset.dir())?;
+    for d in std::iter::once(&dataset).chain(&refs) {
+        d.manifest().check_physics(spec.spec(), d.dir())?;
+    }
     let checkpoint = args.run.join("checkpoint.safetensors");
     let policy =
         Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
     let trajectory = policy.model.config.prompt.prompt_steps() > 0;
-    let inputs = EvalInputs::load(&dataset, split, trajectory)?;
+    let inputs = EvalInputs::load(&dataset, refs.as_ref(), split, trajectory)?;
     let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed)?;
     save_results(&args.run, &results)?;
     if args.json {
@@ -212,7 +253,7 @@ mod tests {
             .seed(4);
         generate(&cfg, root.path(), &ProgressBar::hidden()).unwrap();
         let dataset = Dataset::open(root.path()).unwrap();
-        let inputs = EvalInputs::load(&dataset, Split::Test, false).unwrap();
+        let inputs = EvalInputs::load(&dataset, None, Split::Test, false).unwrap();
         assert_eq!(inputs.tasks.len(), 5);
         for t in &inputs.tasks {
             let record = dataset.manifest().task(t.index).unwrap();
@@ -224,6 +265,60 @@ mod tests {
         assert_eq!(
             inputs.options.episode_end,
             Some(dataset.manifest().episode_end)
+        );
+    }
+
+    /// Medium or random data are scored against the expert dataset's references, with their
+    /// own prompts and episode end; refusing references of the wrong quality or problem.
+    #[test]
+    fn other_qualities_take_the_expert_dataset_s_references() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = |q: &str| root.path().join(q);
+        for (q, problem) in [(Quality::Expert, "maze2d"), (Quality::Random, "maze2d")] {
+            let cfg = GenConfig::new(problem, q)
+                .episodes(2)
+                .prompt_episodes(1)
+                .random_episodes(3);
+            generate(&cfg, &dir(&q.to_string()), &ProgressBar::hidden()).unwrap();
+        }
+        let expert = Dataset::open(dir("expert")).unwrap();
+        let random = Dataset::open(dir("random")).unwrap();
+        let err = EvalInputs::load(&random, None, Split::Test, false)
+            .err()
+            .unwrap();
+        assert!(
+            format!("{err:#}").contains("'random' quality (pass the expert dataset with --refs)"),
+            "{err:#}"
+        );
+        let inputs = EvalInputs::load(&random, Some(&expert), Split::Test, true).unwrap();
+        for t in &inputs.tasks {
+            let r = expert.manifest().task(t.index).unwrap();
+            assert_eq!(
+                (t.refs.expert, t.refs.random, t.target_return),
+                (r.return_max, r.random_return, r.return_max)
+            );
+        }
+        let own = random.prompts(inputs.prompts[0].index).unwrap().episodes();
+        assert_eq!(inputs.prompts[0].prompts[0].actions, own[0].actions);
+        let err = EvalInputs::load(&expert, Some(&random), Split::Test, false)
+            .err()
+            .unwrap();
+        assert!(format!("{err:#}").contains("'random' quality"), "{err:#}");
+
+        let dense = root.path().join("dense");
+        let cfg = GenConfig::new("maze2d", Quality::Expert)
+            .episodes(1)
+            .prompt_episodes(1)
+            .random_episodes(1)
+            .reward(physics_envs::RewardVariant::Dense);
+        generate(&cfg, &dense, &ProgressBar::hidden()).unwrap();
+        let other = Dataset::open(&dense).unwrap();
+        let err = EvalInputs::load(&random, Some(&other), Split::Test, false)
+            .err()
+            .unwrap();
+        assert!(
+            format!("{err:#}").contains("dense reward), not for the"),
+            "{err:#}"
         );
     }
 }

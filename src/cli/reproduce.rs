@@ -333,7 +333,7 @@ fn run_one(study: &Study, spec: &RunSpec, dataset: &Dataset) -> anyhow::Result<(
             (Split::Train, study.preset.train_episodes),
         ] {
             let policy = Policy::load(&spec.dir.join("checkpoint.safetensors"))?;
-            let inputs = EvalInputs::load(dataset, split, trajectory)?;
+            let inputs = EvalInputs::load(dataset, None, split, trajectory)?;
             let results = inputs.evaluate(&config.problem, policy, episodes, 0)?;
             eprintln!(
                 "{name}: {split} normalised score {:.2}",

@@ -24,6 +24,11 @@ pub struct TrainArgs {
     /// Dataset directory written by `mpdt gen`.
     #[arg(long)]
     pub data: PathBuf,
+    /// The expert dataset whose R_expert, R_random and target returns score a run on medium or
+    /// random data (default: `expert/` beside `--data` in a generation root; the paper
+    /// author's references always come from the expert data).
+    #[arg(long)]
+    pub refs: Option<PathBuf>,
     /// The prompting method.
     #[arg(long)]
     pub method: Method,
@@ -95,6 +100,9 @@ pub struct TrainArgs {
 pub struct RunConfig {
     /// Dataset directory.
     pub data: PathBuf,
+    /// The expert dataset of the score references, when `data` is of another quality.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refs: Option<PathBuf>,
     /// Problem id of the dataset.
     pub problem: String,
     /// Where the state statistics came from.
@@ -196,6 +204,7 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
         .checkpoint_every(args.checkpoint_every);
     Ok(RunConfig {
         data: args.data.clone(),
+        refs: references(args, dataset)?,
         problem: m.problem.clone(),
         state_stats: args.state_stats,
         eval_every: args.eval_every,
@@ -203,6 +212,30 @@ pub fn run_config(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<RunConf
         train,
         build_commit: Some(data_gen::BUILD_COMMIT.to_string()),
     })
+}
+
+/// The expert dataset that scores a run on `dataset`: none for expert data, else `--refs` or
+/// the `expert/` beside the data in a generation root.
+fn references(args: &TrainArgs, dataset: &Dataset) -> anyhow::Result<Option<PathBuf>> {
+    let quality = &dataset.manifest().quality;
+    if quality == "expert" {
+        anyhow::ensure!(
+            args.refs.is_none(),
+            "--refs: {} is expert data, which is its own reference",
+            args.data.display()
+        );
+        return Ok(None);
+    }
+    let sibling = args.data.parent().map(|root| root.join("expert"));
+    match (&args.refs, sibling) {
+        (Some(dir), _) => Ok(Some(dir.clone())),
+        (None, Some(dir)) if dir.join(data_gen::dataset::MANIFEST).exists() => Ok(Some(dir)),
+        _ => anyhow::bail!(
+            "{}: {quality} data are scored against an expert dataset's returns; pass it with \
+             --refs (none found beside the data)",
+            args.data.display()
+        ),
+    }
 }
 
 /// Writes `config.toml` for a new run, or checks that a resumed run was started the same way.
@@ -244,20 +277,35 @@ pub fn eval_data_path(run: &Path) -> PathBuf {
     run.join("eval-data")
 }
 
+/// `RUN/eval-refs`: the manifest of the expert dataset that scores a run on other data
+/// ([`RunConfig::refs`]), copied when the run starts.
+pub fn eval_refs_path(run: &Path) -> PathBuf {
+    run.join("eval-refs")
+}
+
 /// Trains (or resumes) the run in `out` described by `config`, evaluating on the test split
 /// every `config.eval_every` iterations.
 pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
     prepare_run_dir(out, config)?;
     let dataset = Dataset::open(&config.data)?;
+    let refs = config.refs.as_ref().map(Dataset::open).transpose()?;
     let kept = eval_data_path(out);
     if !kept.join(data_gen::dataset::MANIFEST).exists() {
         let prompts = config.train.model.prompt.prompt_steps() > 0;
         dataset.copy_for_evaluation(&kept, prompts)?;
     }
+    if let Some(refs) = &refs {
+        let problem = physics_envs::problem(&config.problem)?;
+        refs.manifest().check_physics(problem.spec(), refs.dir())?;
+        let kept = eval_refs_path(out);
+        if !kept.join(data_gen::dataset::MANIFEST).exists() {
+            refs.copy_for_evaluation(&kept, false)?;
+        }
+    }
     let (tasks, stats) = dataset.training_set(config.state_stats)?;
     let hook = if config.eval_every > 0 {
         let trajectory = config.train.model.prompt.prompt_steps() > 0;
-        let inputs = EvalInputs::load(&dataset, Split::Test, trajectory)?;
+        let inputs = EvalInputs::load(&dataset, refs.as_ref(), Split::Test, trajectory)?;
         let (problem, episodes, train_cfg) = (
             config.problem.clone(),
             config.eval_episodes,

@@ -14,6 +14,24 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// `mpdt gen --env maze2d` of 2 + 1 episodes per task and 2 random ones, with `extra`.
+fn gen_tiny_maze(extra: &[&str], out: &str) -> Output {
+    let mut args = vec![
+        "gen",
+        "--env",
+        "maze2d",
+        "--episodes",
+        "2",
+        "--prompt-episodes",
+        "1",
+        "--random-episodes",
+        "2",
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out]);
+    mpdt(&args)
+}
+
 fn fails_with_one_line(args: &[&str], needle: &str) {
     let out = mpdt(args);
     assert!(!out.status.success(), "{args:?} should fail");
@@ -97,21 +115,7 @@ fn gen_writes_a_dataset_and_bad_input_is_one_line() {
     let root = tempfile::tempdir().unwrap();
     let out_dir = root.path().join("maze");
     let out = out_dir.to_str().unwrap();
-    let ok = mpdt(&[
-        "gen",
-        "--env",
-        "maze2d",
-        "--episodes",
-        "2",
-        "--prompt-episodes",
-        "1",
-        "--random-episodes",
-        "2",
-        "--reward",
-        "dense",
-        "--out",
-        out,
-    ]);
+    let ok = gen_tiny_maze(&["--reward", "dense"], out);
     assert!(ok.status.success(), "{}", stderr(&ok));
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("manifest.json")).unwrap()).unwrap();
@@ -442,23 +446,7 @@ fn a_run_on_random_data_is_scored_against_the_expert_references() {
     let root = tempfile::tempdir().unwrap();
     let dir = |q: &str| root.path().join(q).to_str().unwrap().to_string();
     for q in ["expert", "random"] {
-        let out = dir(q);
-        let args = [
-            "gen",
-            "--env",
-            "maze2d",
-            "--quality",
-            q,
-            "--episodes",
-            "2",
-            "--prompt-episodes",
-            "1",
-            "--random-episodes",
-            "2",
-            "--out",
-            &out,
-        ];
-        let ok = mpdt(&args);
+        let ok = gen_tiny_maze(&["--quality", q], &dir(q));
         assert!(ok.status.success(), "{}", stderr(&ok));
     }
     let run = root.path().join("run");

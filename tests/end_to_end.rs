@@ -286,3 +286,77 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
         "{err}"
     );
 }
+
+/// `--ablation data-quality`: two of its methods on each quality of one SAC generation, scored
+/// against the expert data, in the paper's table beside the paper's rows.
+#[test]
+fn cheetah_vel_data_quality_ablation_on_the_smoke_budget() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("study");
+    reproduce_with(
+        &out,
+        &[
+            "--env",
+            "cheetah-vel",
+            "--seeds",
+            "1",
+            "--ablation",
+            "data-quality",
+            "--methods",
+            "task-dt,trajectory-dt",
+        ],
+    );
+    let data = out.join("data/cheetah-vel-sac");
+    for q in ["random", "medium", "expert"] {
+        assert!(data.join(q).join("manifest.json").exists(), "{q}");
+    }
+    let medium = out.join("runs/cheetah-vel__task-dt__medium__s1");
+    let config = std::fs::read_to_string(medium.join("config.toml")).unwrap();
+    assert!(
+        config.contains("cheetah-vel-sac/medium") && config.contains("cheetah-vel-sac/expert"),
+        "{config}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Data-quality ablation on Cheetah-Velocity (unseen tasks)"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| Quality | Task-Learned-DT | Task-DT | Trajectory-DT |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| Medium (paper) | **20.04 ± 0.16** |"),
+        "{report}"
+    );
+    assert!(out.join("data_quality_curves.png").exists());
+    let study = StudyResults::load(&out.join("results.json")).unwrap();
+    let cells = &study.problems[0].data_quality;
+    assert_eq!(
+        cells.keys().collect::<Vec<_>>(),
+        ["expert", "medium", "random"]
+    );
+    for c in cells.values() {
+        assert_eq!(c.scores.len(), 2);
+        assert!(c.scores.values().flatten().all(|s| s.is_finite()));
+    }
+    let status = Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .args([
+            "reproduce",
+            "--env",
+            "maze2d",
+            "--preset",
+            "smoke",
+            "--ablation",
+            "data-quality",
+        ])
+        .arg("--out")
+        .arg(root.path().join("maze"))
+        .output()
+        .expect("mpdt runs");
+    let err = String::from_utf8_lossy(&status.stderr);
+    assert!(
+        !status.status.success() && err.contains("needs medium and random data from SAC"),
+        "{err}"
+    );
+}

@@ -23,6 +23,8 @@ type Table = BTreeMap<String, BTreeMap<Method, [f32; 2]>>;
 struct ScoreFile {
     unseen: Table,
     seen: Table,
+    /// problem id → training-data quality → method → [mean, std] (unseen tasks).
+    data_quality: BTreeMap<String, Table>,
 }
 
 fn file() -> &'static ScoreFile {
@@ -41,6 +43,17 @@ pub fn paper_score(problem: &str, split: Split, method: Method) -> Option<MeanSt
         Split::Train => &file().seen,
     };
     let [mean, std] = *table.get(problem)?.get(&method)?;
+    Some(MeanStd { mean, std, n: 3 })
+}
+
+/// The paper's unseen-task score of `method` trained on `quality` data of `problem` (its
+/// data-quality ablation), if it reports one.
+pub fn paper_data_quality(problem: &str, quality: &str, method: Method) -> Option<MeanStd> {
+    let [mean, std] = *file()
+        .data_quality
+        .get(problem)?
+        .get(quality)?
+        .get(&method)?;
     Some(MeanStd { mean, std, n: 3 })
 }
 
@@ -95,5 +108,8 @@ mod tests {
             .map(BTreeMap::len)
             .sum();
         assert_eq!(cells, 7 * 5 - 2 + 5 * 5);
+        let medium = paper_data_quality("cheetah-vel", "medium", Method::TrajectoryDt).unwrap();
+        assert_eq!((medium.mean, medium.std), (16.58, 3.72));
+        assert!(paper_data_quality("cheetah-vel", "random", Method::Dt).is_none());
     }
 }

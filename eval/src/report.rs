@@ -239,6 +239,17 @@ impl Report {
             out.push_str("\n## Learned-prompt length ablation (Task-Learned-DT, unseen tasks)\n\n");
             out.push_str(&ScoreTable::by_prompt_length(ablated).to_markdown());
         }
+        for p in problems.iter().filter(|p| !p.data_quality.is_empty()) {
+            write!(
+                out,
+                "\n## Data-quality ablation on {} (unseen tasks)\n\nEach method trained on one \
+                 quality of the SAC data and scored against the expert data's R_expert and \
+                 R_random; Trajectory-DT prompted from the same quality.\n\n",
+                p.name
+            )
+            .expect("writing to a String");
+            out.push_str(&ScoreTable::by_data_quality(&p.id, &p.data_quality).to_markdown());
+        }
         if !self.plots.is_empty() {
             out.push_str("\n## Learning curves\n\n");
             for p in &self.plots {

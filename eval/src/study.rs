@@ -90,6 +90,10 @@ pub struct ProblemScores {
     /// Task-Learned-DT on unseen tasks by learned-prompt length; empty when not run.
     #[serde(with = "cells")]
     pub prompt_length: BTreeMap<usize, Vec<f32>>,
+    /// The data-quality ablation: training-data quality (`expert`, `medium`, `random`) →
+    /// method → per-seed unseen-task score; empty when not run.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub data_quality: BTreeMap<String, MethodCells>,
     /// Unseen tasks: method → per-seed mean success rate.
     #[serde(with = "cells", default)]
     pub unseen_success: BTreeMap<Method, Vec<f32>>,
@@ -102,6 +106,15 @@ pub struct ProblemScores {
     pub unseen_tasks: BTreeMap<usize, TaskScores>,
     /// Evaluation episodes that ended in a physics fault, over all runs added.
     pub faults: usize,
+}
+
+/// Method → per-seed scores, as one cell per method.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct MethodCells {
+    /// The scores.
+    #[serde(with = "cells")]
+    pub scores: BTreeMap<Method, Vec<f32>>,
 }
 
 /// How many of the last learning-curve evaluations [`ProblemScores::unseen_last`] averages.
@@ -164,6 +177,18 @@ impl ProblemScores {
         }
     }
 
+    /// Adds one seed's unseen-task score of `method` trained on `quality` data.
+    pub fn add_data_quality(&mut self, quality: &str, method: Method, results: &EvalResults) {
+        self.data_quality
+            .entry(quality.to_string())
+            .or_default()
+            .scores
+            .entry(method)
+            .or_default()
+            .push(results.normalized_score_mean);
+        self.faults += results.faults;
+    }
+
     /// Adds one seed's unseen-task score of Task-Learned-DT with learned-prompt length `length`.
     pub fn add_prompt_length(&mut self, length: usize, results: &EvalResults) {
         self.prompt_length
@@ -202,6 +227,7 @@ impl StudyResults {
                 .values()
                 .chain(p.seen.values())
                 .chain(p.prompt_length.values())
+                .chain(p.data_quality.values().flat_map(|c| c.scores.values()))
                 .map(Vec::len)
         });
         counts.fold(None, |acc, n| match acc {

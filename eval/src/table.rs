@@ -7,10 +7,17 @@ use std::fmt::Write;
 
 use physics_envs::Split;
 
-use crate::{MeanStd, Method, paper_score};
+use crate::{MeanStd, Method, MethodCells, paper_data_quality, paper_score};
 
 /// The learned-prompt lengths of the paper's ablation (Table 4).
 pub const PROMPT_LENGTHS: [usize; 4] = [0, 3, 15, 30];
+
+/// The training-data qualities of the paper's data-quality ablation, in its row order.
+pub const DATA_QUALITIES: [&str; 3] = ["expert", "medium", "random"];
+
+/// The methods of the paper's data-quality ablation, in its column order.
+const DATA_QUALITY_METHODS: [Method; 3] =
+    [Method::TaskLearnedDt, Method::TaskDt, Method::TrajectoryDt];
 
 /// One row: a label and one optional cell per column (`None` prints as "–").
 #[derive(Debug, Clone, PartialEq)]
@@ -111,6 +118,32 @@ impl ScoreTable {
             })
     }
 
+    /// The data-quality ablation ("Ablating different data qualities on Cheetah-Velocity"):
+    /// columns Task-Learned-DT, Task-DT, Trajectory-DT; per quality mpdt's row (quality →
+    /// method → per-seed unseen scores of `problem`) and, where the paper has one, its row.
+    pub fn by_data_quality(problem: &str, scores: &BTreeMap<String, MethodCells>) -> Self {
+        let columns = DATA_QUALITY_METHODS
+            .map(|m| m.display_name().to_string())
+            .to_vec();
+        let mut table = Self::new("Quality", columns);
+        for q in DATA_QUALITIES {
+            let label = format!("{}{}", q[..1].to_uppercase(), &q[1..]);
+            if let Some(cells) = scores.get(q) {
+                let seeds = DATA_QUALITY_METHODS
+                    .map(|m| cells.scores.get(&m).map_or(&[][..], Vec::as_slice));
+                table = table.row(label.clone(), &seeds);
+            }
+            let paper = DATA_QUALITY_METHODS.map(|m| paper_data_quality(problem, q, m));
+            if paper.iter().any(Option::is_some) {
+                table.rows.push(ScoreRow {
+                    label: format!("{label} (paper)"),
+                    cells: paper.to_vec(),
+                });
+            }
+        }
+        table
+    }
+
     /// GitHub-flavoured Markdown; in each row every cell whose mean equals the row's maximum
     /// is bold.
     pub fn to_markdown(&self) -> String {
@@ -169,6 +202,40 @@ mod tests {
             "| Maze2D | **23.00 ± 2.45** | 17.50 ± 0.00 | – | – | 2.00 ± 1.00 |"
         );
         assert_eq!(lines.len(), 3);
+    }
+
+    #[test]
+    fn data_quality_table_puts_the_papers_row_under_each_quality() {
+        let cells = |tl: f32, t: f32| MethodCells {
+            scores: [(Method::TaskLearnedDt, vec![tl]), (Method::TaskDt, vec![t])]
+                .into_iter()
+                .collect(),
+        };
+        let scores: BTreeMap<String, MethodCells> = [
+            ("expert".to_string(), cells(80.0, 90.0)),
+            ("random".to_string(), cells(10.0, 5.0)),
+        ]
+        .into_iter()
+        .collect();
+        let md = ScoreTable::by_data_quality("cheetah-vel", &scores).to_markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(
+            lines[0],
+            "| Quality | Task-Learned-DT | Task-DT | Trajectory-DT |"
+        );
+        assert_eq!(lines[2], "| Expert | 80.00 ± 0.00 | **90.00 ± 0.00** | – |");
+        assert_eq!(
+            lines[3],
+            "| Expert (paper) | 88.43 ± 3.15 | **92.29 ± 3.81** | 91.64 ± 1.83 |"
+        );
+        // no mpdt medium row, the paper's stays; then random
+        assert_eq!(
+            lines[4],
+            "| Medium (paper) | **20.04 ± 0.16** | 19.30 ± 1.74 | 16.58 ± 3.72 |"
+        );
+        assert_eq!(lines[5], "| Random | **10.00 ± 0.00** | 5.00 ± 0.00 | – |");
+        assert_eq!(lines.len(), 7);
+        assert_eq!(ScoreTable::by_data_quality("maze2d", &scores).rows.len(), 2);
     }
 
     #[test]

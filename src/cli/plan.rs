@@ -6,8 +6,22 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use data_gen::Quality;
 use eval::Method;
 use serde::Serialize;
+
+/// `--ablation`: a study that varies one setting instead of comparing the methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Ablation {
+    /// Task-Learned-DT with learned prompt lengths L ∈ {0, 3, 15, 30}.
+    PromptLength,
+    /// Task-Learned-DT, Task-DT and Trajectory-DT trained on expert, medium and random SAC
+    /// data (the paper's "Ablating different data qualities on Cheetah-Velocity").
+    DataQuality,
+}
+
+/// The training-data qualities of the data-quality ablation, in the paper's row order.
+pub const ABLATION_QUALITIES: [Quality; 3] = [Quality::Expert, Quality::Medium, Quality::Random];
 
 /// One training run of the study.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -16,6 +30,8 @@ pub struct RunSpec {
     pub method: Method,
     /// The learned prompt length, when set explicitly.
     pub prompt_len: Option<usize>,
+    /// The training data's quality in the data-quality ablation (`None`: the expert data).
+    pub quality: Option<Quality>,
     /// Training seed.
     pub seed: u64,
     /// `OUT/runs/{problem}__{method}__s{seed}`: its name is the job id.
@@ -33,35 +49,54 @@ impl RunSpec {
 }
 
 /// The runs of a study, in the order they are trained and reported: seeds outer, methods (or
-/// the ablation's prompt lengths) inner.
+/// the ablation's prompt lengths; qualities, then methods) inner.
 pub fn run_specs(
     problem: &str,
     out: &Path,
     seeds: &[u64],
     methods: &[Method],
     prompt_len: Option<usize>,
-    ablation: bool,
+    ablation: Option<Ablation>,
 ) -> Vec<RunSpec> {
     let runs = out.join("runs");
     let mut specs = Vec::new();
     for &seed in seeds {
-        if ablation {
-            for len in eval::PROMPT_LENGTHS {
-                specs.push(RunSpec {
-                    method: Method::TaskLearnedDt,
-                    prompt_len: Some(len),
-                    seed,
-                    dir: runs.join(format!("{problem}__task-learned-dt-L{len}__s{seed}")),
-                });
+        match ablation {
+            Some(Ablation::PromptLength) => {
+                for len in eval::PROMPT_LENGTHS {
+                    specs.push(RunSpec {
+                        method: Method::TaskLearnedDt,
+                        prompt_len: Some(len),
+                        quality: None,
+                        seed,
+                        dir: runs.join(format!("{problem}__task-learned-dt-L{len}__s{seed}")),
+                    });
+                }
             }
-        } else {
-            for &method in methods {
-                specs.push(RunSpec {
-                    method,
-                    prompt_len,
-                    seed,
-                    dir: runs.join(format!("{problem}__{}__s{seed}", method.id())),
-                });
+            Some(Ablation::DataQuality) => {
+                for quality in ABLATION_QUALITIES {
+                    for &method in methods {
+                        let name = format!("{problem}__{}__{quality}__s{seed}", method.id());
+                        specs.push(RunSpec {
+                            method,
+                            prompt_len,
+                            quality: Some(quality),
+                            seed,
+                            dir: runs.join(name),
+                        });
+                    }
+                }
+            }
+            None => {
+                for &method in methods {
+                    specs.push(RunSpec {
+                        method,
+                        prompt_len,
+                        quality: None,
+                        seed,
+                        dir: runs.join(format!("{problem}__{}__s{seed}", method.id())),
+                    });
+                }
             }
         }
     }
@@ -210,8 +245,34 @@ mod tests {
             &[1, 6],
             &[Method::TaskDt, Method::Dt, Method::TrajectoryDt],
             None,
-            false,
+            None,
         )
+    }
+
+    #[test]
+    fn the_data_quality_ablation_trains_each_method_on_each_quality() {
+        let methods = [Method::TaskLearnedDt, Method::TaskDt];
+        let specs = run_specs(
+            "cheetah-vel",
+            Path::new("study"),
+            &[1],
+            &methods,
+            None,
+            Some(Ablation::DataQuality),
+        );
+        let ids: Vec<String> = specs.iter().map(RunSpec::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "cheetah-vel__task-learned-dt__expert__s1",
+                "cheetah-vel__task-dt__expert__s1",
+                "cheetah-vel__task-learned-dt__medium__s1",
+                "cheetah-vel__task-dt__medium__s1",
+                "cheetah-vel__task-learned-dt__random__s1",
+                "cheetah-vel__task-dt__random__s1",
+            ]
+        );
+        assert_eq!(specs[3].quality, Some(Quality::Medium));
     }
 
     #[test]

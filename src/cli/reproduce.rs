@@ -17,7 +17,9 @@ use physics_envs::Split;
 
 use super::eval_cmd::{EvalInputs, results_path, save_results};
 use super::lock::DirLock;
-use super::plan::{RunSpec, Shard, data_job_id, jobs, report_job_id, run_specs};
+use super::plan::{
+    ABLATION_QUALITIES, Ablation, RunSpec, Shard, data_job_id, jobs, report_job_id, run_specs,
+};
 use super::preset::Preset;
 use super::progress::{bar, sac_bars};
 use super::study_report::{StageTimes, StudyReport, load_stages, stages_path};
@@ -80,13 +82,6 @@ pub struct ReproduceArgs {
     only: Option<String>,
 }
 
-/// `--ablation`: a study that varies one setting instead of comparing the methods.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Ablation {
-    /// Task-Learned-DT with learned prompt lengths L ∈ {0, 3, 15, 30}.
-    PromptLength,
-}
-
 /// A study's settings, resolved from the arguments.
 pub(super) struct Study {
     /// The arguments.
@@ -97,8 +92,8 @@ pub(super) struct Study {
     pub name: String,
     /// The methods of the comparison, in table order.
     pub methods: Vec<Method>,
-    /// Whether this is the prompt-length ablation.
-    pub ablation: bool,
+    /// The ablation this study runs instead of the method comparison, if any.
+    pub ablation: Option<Ablation>,
     /// Whether the data come from SAC learners (a generation root with `expert/` inside).
     sac: bool,
     /// The runs, in training and report order.
@@ -116,10 +111,26 @@ impl Study {
         let problem = physics_envs::problem(&args.env)?;
         let name = problem.spec().name.clone();
         let sac = learns_with_sac(problem.spec());
-        let ablation = args.ablation == Some(Ablation::PromptLength);
-        let methods: Vec<Method> = match &args.methods {
-            Some(list) => list.clone(),
-            None => paper_methods(&args.env),
+        let ablation = args.ablation;
+        if ablation == Some(Ablation::DataQuality) {
+            anyhow::ensure!(
+                sac,
+                "--ablation data-quality needs medium and random data from SAC learners \
+                 (cheetah-vel, ant-dir); {} has a scripted expert",
+                args.env
+            );
+            anyhow::ensure!(
+                args.data.is_none(),
+                "--ablation data-quality generates its own data (all three qualities); --data \
+                 takes one expert dataset"
+            );
+        }
+        let methods: Vec<Method> = match (&args.methods, ablation) {
+            (Some(list), _) => list.clone(),
+            (None, Some(Ablation::DataQuality)) => {
+                vec![Method::TaskLearnedDt, Method::TaskDt, Method::TrajectoryDt]
+            }
+            (None, _) => paper_methods(&args.env),
         };
         let specs = run_specs(
             &args.env,
@@ -167,10 +178,21 @@ impl Study {
         }
     }
 
+    /// The dataset a run trains on: the expert data, or its quality's in the data-quality
+    /// ablation (a generation root's `{quality}/`).
+    fn run_data(&self, spec: &RunSpec) -> PathBuf {
+        match spec.quality {
+            Some(q) => self.data.join(q.to_string()),
+            None => self.expert_dir(),
+        }
+    }
+
     /// The training options of one run: the preset's settings over `mpdt train`'s defaults.
     pub fn train_args(&self, spec: &RunSpec) -> TrainArgs {
         let preset = &self.preset;
+        let refs = (spec.quality.is_some_and(|q| q != Quality::Expert)).then(|| self.expert_dir());
         TrainArgs {
+            refs,
             method: spec.method,
             prompt_len: spec.prompt_len,
             iters: preset.iterations,
@@ -182,7 +204,15 @@ impl Study {
             checkpoint_every: preset.eval_every.max(1),
             eval_every: preset.eval_every,
             eval_episodes: preset.curve_episodes,
-            ..TrainArgs::defaults(self.expert_dir(), spec.dir.clone())
+            ..TrainArgs::defaults(self.run_data(spec), spec.dir.clone())
+        }
+    }
+
+    /// The qualities of the SAC generation the study needs.
+    fn qualities(&self) -> Vec<Quality> {
+        match self.ablation {
+            Some(Ablation::DataQuality) => ABLATION_QUALITIES.to_vec(),
+            _ => vec![Quality::Expert],
         }
     }
 
@@ -208,9 +238,14 @@ impl Study {
             return Ok(None);
         };
         let m = ds.manifest();
+        let episodes = self.gen_episodes()?;
         let matches = m.problem == *problem
             && m.quality == "expert"
-            && m.episodes_per_task == self.gen_episodes()?;
+            && m.episodes_per_task == episodes
+            && self.qualities().iter().all(|q| {
+                Dataset::open(self.data.join(q.to_string()))
+                    .is_ok_and(|d| d.manifest().episodes_per_task == episodes)
+            });
         Ok(matches.then_some(ds))
     }
 
@@ -271,7 +306,7 @@ impl Study {
         if self.sac {
             let cfg = self.sac_config()?;
             let progress = sac_bars();
-            generate_sac(&cfg, &[Quality::Expert], &self.data, &progress)?;
+            generate_sac(&cfg, &self.qualities(), &self.data, &progress)?;
             progress.steps.finish_and_clear();
             progress.tasks.finish_and_clear();
         } else {
@@ -313,12 +348,21 @@ fn timed<T>(
 
 /// Trains and evaluates one run unless it finished, holding the run's lock throughout; its
 /// stage times go to the run's own `stages.json`, so parallel shards never share a file.
-fn run_one(study: &Study, spec: &RunSpec, dataset: &Dataset) -> anyhow::Result<()> {
+fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()> {
     let _lock = DirLock::try_acquire(&spec.dir)?;
     if finished(&spec.dir)?.is_some() {
         eprintln!("{}: finished, skipped", spec.dir.display());
         return Ok(());
     }
+    let own = match spec.quality {
+        Some(q) if q != Quality::Expert => Some(Dataset::open(study.run_data(spec))?),
+        _ => None,
+    };
+    // a run on medium or random data: its own prompts, the expert's references
+    let (dataset, refs) = match &own {
+        Some(d) => (d, Some(expert)),
+        None => (expert, None),
+    };
     let config: RunConfig = run_config(&study.train_args(spec), dataset)?;
     let name = spec.id();
     let path = stages_path(&spec.dir);
@@ -333,7 +377,7 @@ fn run_one(study: &Study, spec: &RunSpec, dataset: &Dataset) -> anyhow::Result<(
             (Split::Train, study.preset.train_episodes),
         ] {
             let policy = Policy::load(&spec.dir.join("checkpoint.safetensors"))?;
-            let inputs = EvalInputs::load(dataset, None, split, trajectory)?;
+            let inputs = EvalInputs::load(dataset, refs, split, trajectory)?;
             let results = inputs.evaluate(&config.problem, policy, episodes, 0)?;
             eprintln!(
                 "{name}: {split} normalised score {:.2}",

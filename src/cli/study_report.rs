@@ -10,7 +10,7 @@ use eval::{Curve, EvalResults, LearningCurvePlot, MeanCurve, Report, StudyResult
 use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
-use super::plan::RunSpec;
+use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
 use super::reproduce::Study;
 use super::train::load_run_config;
 
@@ -48,6 +48,9 @@ pub struct StudyInfo {
     pub methods: Vec<String>,
     /// Whether it is the prompt-length ablation.
     pub ablation: bool,
+    /// Whether it is the data-quality ablation (absent in studies before it existed).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub data_quality: bool,
     /// The stem of its learning-curve figure (`STEM.png`, `STEM.svg` in the study directory).
     pub curves: String,
     /// Wall seconds of all stages (data, every run's training and evaluation).
@@ -92,10 +95,14 @@ impl<'a> StudyReport<'a> {
         }
     }
 
-    /// The legend label of a run: the method, or `L = …` in the prompt-length ablation.
+    /// The legend label of a run: the method, `L = …` in the prompt-length ablation, the
+    /// method and its data's quality in the data-quality ablation.
     fn label(&self, spec: &RunSpec) -> String {
-        match (self.study.ablation, spec.prompt_len) {
-            (true, Some(len)) => format!("L = {len}"),
+        match (self.study.ablation, spec.prompt_len, spec.quality) {
+            (Some(Ablation::PromptLength), Some(len), _) => format!("L = {len}"),
+            (Some(Ablation::DataQuality), _, Some(q)) => {
+                format!("{} ({q})", spec.method.display_name())
+            }
             _ => spec.method.display_name().to_string(),
         }
     }
@@ -110,9 +117,14 @@ impl<'a> StudyReport<'a> {
                 .then(|| Curve::load(&spec.dir.join("metrics.jsonl"), Split::Test))
                 .transpose()?;
             let problem = scores.problem_mut(study.problem(), &study.name);
-            match (study.ablation, spec.prompt_len) {
-                // The ablation table is the paper's: unseen tasks only.
-                (true, Some(len)) => problem.add_prompt_length(len, &results["test"]),
+            match (study.ablation, spec.prompt_len, spec.quality) {
+                // The ablation tables are the paper's: unseen tasks only.
+                (Some(Ablation::PromptLength), Some(len), _) => {
+                    problem.add_prompt_length(len, &results["test"]);
+                }
+                (Some(Ablation::DataQuality), _, Some(q)) => {
+                    problem.add_data_quality(&q.to_string(), spec.method, &results["test"]);
+                }
                 _ => {
                     for r in results.values() {
                         problem.add(spec.method, r);
@@ -136,27 +148,35 @@ impl<'a> StudyReport<'a> {
         let (scores, curves) = self.scores()?;
         let title = format!("{name}: zero-shot study, preset '{}'", preset.name);
         let mut plot = LearningCurvePlot::new(format!("{name} (unseen tasks)"));
-        let order: Vec<String> = if study.ablation {
-            eval::PROMPT_LENGTHS
+        let order: Vec<String> = match study.ablation {
+            Some(Ablation::PromptLength) => eval::PROMPT_LENGTHS
                 .iter()
                 .map(|l| format!("L = {l}"))
-                .collect()
-        } else {
-            study
+                .collect(),
+            Some(Ablation::DataQuality) => ABLATION_QUALITIES
+                .iter()
+                .flat_map(|q| {
+                    study
+                        .methods
+                        .iter()
+                        .map(move |m| format!("{} ({q})", m.display_name()))
+                })
+                .collect(),
+            None => study
                 .methods
                 .iter()
                 .map(|m| m.display_name().to_string())
-                .collect()
+                .collect(),
         };
         for label in order {
             if let Some(runs) = curves.get(&label) {
                 plot = plot.curve(label, MeanCurve::over_seeds(runs)?);
             }
         }
-        let curves_stem = if study.ablation {
-            "prompt_length_curves"
-        } else {
-            "learning_curves"
+        let curves_stem = match study.ablation {
+            Some(Ablation::PromptLength) => "prompt_length_curves",
+            Some(Ablation::DataQuality) => "data_quality_curves",
+            None => "learning_curves",
         };
         let stem = out.join(curves_stem);
         let mut report = Report::new(title, scores).plot(
@@ -220,7 +240,8 @@ impl<'a> StudyReport<'a> {
             preset: preset.name.to_string(),
             seeds: preset.seeds.clone(),
             methods: study.methods.iter().map(|m| m.id().to_string()).collect(),
-            ablation: study.ablation,
+            ablation: study.ablation == Some(Ablation::PromptLength),
+            data_quality: study.ablation == Some(Ablation::DataQuality),
             curves: curves_stem.to_string(),
             wall_seconds: stages.values().sum(),
             commit: data_gen::BUILD_COMMIT.to_string(),

@@ -287,25 +287,40 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
     );
 }
 
+/// A smoke-budget `--ablation KIND` study of cheetah-vel, seed 1, with these methods.
+fn cheetah_ablation(out: &Path, kind: &str, methods: &str) {
+    let args = [
+        "--env",
+        "cheetah-vel",
+        "--seeds",
+        "1",
+        "--ablation",
+        kind,
+        "--methods",
+        methods,
+    ];
+    reproduce_with(out, &args);
+}
+
+/// `mpdt ARGS --out OUT`, which must fail; its stderr.
+fn refused(args: &[&str], out: &Path) -> String {
+    let status = Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("mpdt runs");
+    assert!(!status.status.success(), "mpdt {args:?} succeeded");
+    String::from_utf8_lossy(&status.stderr).into_owned()
+}
+
 /// `--ablation data-quality`: two of its methods on each quality of one SAC generation, scored
 /// against the expert data, in the paper's table beside the paper's rows.
 #[test]
 fn cheetah_vel_data_quality_ablation_on_the_smoke_budget() {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("study");
-    reproduce_with(
-        &out,
-        &[
-            "--env",
-            "cheetah-vel",
-            "--seeds",
-            "1",
-            "--ablation",
-            "data-quality",
-            "--methods",
-            "task-dt,trajectory-dt",
-        ],
-    );
+    cheetah_ablation(&out, "data-quality", "task-dt,trajectory-dt");
     let data = out.join("data/cheetah-vel-sac");
     for q in ["random", "medium", "expert"] {
         assert!(data.join(q).join("manifest.json").exists(), "{q}");
@@ -340,8 +355,8 @@ fn cheetah_vel_data_quality_ablation_on_the_smoke_budget() {
         assert_eq!(c.scores.len(), 2);
         assert!(c.scores.values().flatten().all(|s| s.is_finite()));
     }
-    let status = Command::new(env!("CARGO_BIN_EXE_mpdt"))
-        .args([
+    let err = refused(
+        &[
             "reproduce",
             "--env",
             "maze2d",
@@ -349,14 +364,65 @@ fn cheetah_vel_data_quality_ablation_on_the_smoke_budget() {
             "smoke",
             "--ablation",
             "data-quality",
-        ])
-        .arg("--out")
-        .arg(root.path().join("maze"))
-        .output()
-        .expect("mpdt runs");
-    let err = String::from_utf8_lossy(&status.stderr);
+        ],
+        &root.path().join("maze"),
+    );
     assert!(
-        !status.status.success() && err.contains("needs medium and random data from SAC"),
+        err.contains("needs medium and random data from SAC"),
+        "{err}"
+    );
+}
+
+/// `--ablation sparse-reward`: Task-DT on the expert data and on its delayed copy, each
+/// evaluated under its own reward, in the paper's table.
+#[test]
+fn cheetah_vel_sparse_reward_ablation_on_the_smoke_budget() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("study");
+    cheetah_ablation(&out, "sparse-reward", "task-dt");
+    let delayed = Dataset::open(out.join("data/cheetah-vel-sac-delayed")).unwrap();
+    let expert = Dataset::open(out.join("data/cheetah-vel-sac/expert")).unwrap();
+    assert_eq!(
+        delayed.manifest().reward,
+        physics_envs::RewardVariant::Delayed
+    );
+    let (d, e) = (
+        delayed.task(3).unwrap().episodes(),
+        expert.task(3).unwrap().episodes(),
+    );
+    assert_eq!(d[0].ret(), e[0].ret());
+    assert!(
+        d[0].rewards[..d[0].rewards.len() - 1]
+            .iter()
+            .all(|&r| r == 0.0)
+    );
+    let run = out.join("runs/cheetah-vel__task-dt__delayed__s1");
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("cheetah-vel-sac-delayed"), "{config}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Sparse-reward ablation (unseen tasks)"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| Cheetah-Velocity (paper) | 88.43 ± 3.15 | 89.63 ± 1.28 |"),
+        "{report}"
+    );
+    let study = StudyResults::load(&out.join("results.json")).unwrap();
+    let cells = &study.problems[0].sparse_reward;
+    assert_eq!(cells.keys().collect::<Vec<_>>(), ["delayed", "dense"]);
+    let err = refused(
+        &[
+            "reproduce",
+            "--env",
+            "maze2d",
+            "--ablation",
+            "sparse-reward",
+        ],
+        &root.path().join("maze"),
+    );
+    assert!(
+        err.contains("needs a problem with dense and delayed"),
         "{err}"
     );
 }

@@ -6,6 +6,7 @@
 //! atomically; [`Dataset::open`] reads it back and verifies every file it loads.
 
 pub mod dataset;
+pub mod delayed_copy;
 pub mod episode;
 pub mod error;
 pub mod experts;

@@ -27,7 +27,7 @@ pub use curves::{Curve, EvalLine, MeanCurve};
 pub use error::EvalError;
 pub use improvement::{Difference, improvement_table, improvements};
 pub use model::Method;
-pub use paper::{PaperTable, paper_data_quality, paper_score};
+pub use paper::{AblationTable, PaperTable, paper_ablation, paper_score};
 pub use plot::{LabelledCurve, LearningCurvePlot, PlotFiles};
 pub use policy::{BatchPolicy, EpisodeContext};
 pub use report::{PlotLink, Report, ReportFiles, StageTime};
@@ -38,5 +38,5 @@ pub use rollout::{
 pub use score::{ScoreRefs, normalized_score};
 pub use stats::MeanStd;
 pub use study::{LAST_EVALS, MethodCells, ProblemScores, StudyResults, TaskScores};
-pub use table::{DATA_QUALITIES, PROMPT_LENGTHS, ScoreRow, ScoreTable};
+pub use table::{DATA_QUALITIES, PROMPT_LENGTHS, REWARDS, ScoreRow, ScoreTable};
 pub use task::EvalTask;

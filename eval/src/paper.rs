@@ -25,6 +25,18 @@ struct ScoreFile {
     seen: Table,
     /// problem id → training-data quality → method → [mean, std] (unseen tasks).
     data_quality: BTreeMap<String, Table>,
+    /// problem id → reward (`dense`, `delayed`) → method → [mean, std] (unseen tasks).
+    sparse_reward: BTreeMap<String, Table>,
+}
+
+/// The paper's ablation tables that vary the training data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AblationTable {
+    /// "Ablating different data qualities on Cheetah-Velocity": rows `expert`, `medium`,
+    /// `random`.
+    DataQuality,
+    /// "Ablation on sparse rewards": rows `dense`, `delayed`.
+    SparseReward,
 }
 
 fn file() -> &'static ScoreFile {
@@ -46,14 +58,20 @@ pub fn paper_score(problem: &str, split: Split, method: Method) -> Option<MeanSt
     Some(MeanStd { mean, std, n: 3 })
 }
 
-/// The paper's unseen-task score of `method` trained on `quality` data of `problem` (its
-/// data-quality ablation), if it reports one.
-pub fn paper_data_quality(problem: &str, quality: &str, method: Method) -> Option<MeanStd> {
-    let [mean, std] = *file()
-        .data_quality
-        .get(problem)?
-        .get(quality)?
-        .get(&method)?;
+/// The paper's unseen-task score of `method` trained on `problem`'s `data` (a quality or a
+/// reward, by `table`), if it reports one.
+pub fn paper_ablation(
+    table: AblationTable,
+    problem: &str,
+    data: &str,
+    method: Method,
+) -> Option<MeanStd> {
+    let file = file();
+    let cells = match table {
+        AblationTable::DataQuality => &file.data_quality,
+        AblationTable::SparseReward => &file.sparse_reward,
+    };
+    let [mean, std] = *cells.get(problem)?.get(data)?.get(&method)?;
     Some(MeanStd { mean, std, n: 3 })
 }
 
@@ -108,8 +126,12 @@ mod tests {
             .map(BTreeMap::len)
             .sum();
         assert_eq!(cells, 7 * 5 - 2 + 5 * 5);
-        let medium = paper_data_quality("cheetah-vel", "medium", Method::TrajectoryDt).unwrap();
+        let dq = AblationTable::DataQuality;
+        let medium = paper_ablation(dq, "cheetah-vel", "medium", Method::TrajectoryDt).unwrap();
         assert_eq!((medium.mean, medium.std), (16.58, 3.72));
-        assert!(paper_data_quality("cheetah-vel", "random", Method::Dt).is_none());
+        assert!(paper_ablation(dq, "cheetah-vel", "random", Method::Dt).is_none());
+        let sr = AblationTable::SparseReward;
+        let ant = paper_ablation(sr, "ant-dir", "delayed", Method::TaskLearnedDt).unwrap();
+        assert_eq!((ant.mean, ant.std), (102.15, 1.92));
     }
 }

@@ -250,6 +250,19 @@ impl Report {
             .expect("writing to a String");
             out.push_str(&ScoreTable::by_data_quality(&p.id, &p.data_quality).to_markdown());
         }
+        let sparse: Vec<_> = problems
+            .iter()
+            .filter(|p| !p.sparse_reward.is_empty())
+            .map(|p| (p.id.as_str(), p.name.as_str(), &p.sparse_reward))
+            .collect();
+        if !sparse.is_empty() {
+            out.push_str(
+                "\n## Sparse-reward ablation (unseen tasks)\n\nEach method trained on the \
+                 expert data with dense rewards and with every episode's return delayed to its \
+                 last step, and evaluated under the same reward.\n\n",
+            );
+            out.push_str(&ScoreTable::by_sparse_reward(sparse).to_markdown());
+        }
         if !self.plots.is_empty() {
             out.push_str("\n## Learning curves\n\n");
             for p in &self.plots {

@@ -12,7 +12,7 @@ use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
 use crate::io::{load_json, save_json};
-use crate::{Curve, EvalError, EvalResults, MeanStd, Method};
+use crate::{AblationTable, Curve, EvalError, EvalResults, MeanStd, Method};
 
 /// Serde for `key → per-seed scores` maps, written with their mean and std.
 mod cells {
@@ -94,6 +94,10 @@ pub struct ProblemScores {
     /// method → per-seed unseen-task score; empty when not run.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub data_quality: BTreeMap<String, MethodCells>,
+    /// The sparse-reward ablation: reward (`dense`, `delayed`) → method → per-seed
+    /// unseen-task score; empty when not run.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub sparse_reward: BTreeMap<String, MethodCells>,
     /// Unseen tasks: method → per-seed mean success rate.
     #[serde(with = "cells", default)]
     pub unseen_success: BTreeMap<Method, Vec<f32>>,
@@ -177,10 +181,21 @@ impl ProblemScores {
         }
     }
 
-    /// Adds one seed's unseen-task score of `method` trained on `quality` data.
-    pub fn add_data_quality(&mut self, quality: &str, method: Method, results: &EvalResults) {
-        self.data_quality
-            .entry(quality.to_string())
+    /// Adds one seed's unseen-task score of `method` trained on `data` (a quality or a reward,
+    /// by `table`) to that ablation's cells.
+    pub fn add_ablation(
+        &mut self,
+        table: AblationTable,
+        data: &str,
+        method: Method,
+        results: &EvalResults,
+    ) {
+        let cells = match table {
+            AblationTable::DataQuality => &mut self.data_quality,
+            AblationTable::SparseReward => &mut self.sparse_reward,
+        };
+        cells
+            .entry(data.to_string())
             .or_default()
             .scores
             .entry(method)
@@ -228,6 +243,7 @@ impl StudyResults {
                 .chain(p.seen.values())
                 .chain(p.prompt_length.values())
                 .chain(p.data_quality.values().flat_map(|c| c.scores.values()))
+                .chain(p.sparse_reward.values().flat_map(|c| c.scores.values()))
                 .map(Vec::len)
         });
         counts.fold(None, |acc, n| match acc {

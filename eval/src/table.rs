@@ -7,7 +7,7 @@ use std::fmt::Write;
 
 use physics_envs::Split;
 
-use crate::{MeanStd, Method, MethodCells, paper_data_quality, paper_score};
+use crate::{AblationTable, MeanStd, Method, MethodCells, paper_ablation, paper_score};
 
 /// The learned-prompt lengths of the paper's ablation (Table 4).
 pub const PROMPT_LENGTHS: [usize; 4] = [0, 3, 15, 30];
@@ -18,6 +18,12 @@ pub const DATA_QUALITIES: [&str; 3] = ["expert", "medium", "random"];
 /// The methods of the paper's data-quality ablation, in its column order.
 const DATA_QUALITY_METHODS: [Method; 3] =
     [Method::TaskLearnedDt, Method::TaskDt, Method::TrajectoryDt];
+
+/// The rewards of the paper's sparse-reward ablation, in its column order within a method.
+pub const REWARDS: [&str; 2] = ["dense", "delayed"];
+
+/// The methods of the paper's sparse-reward ablation, in its column order.
+const SPARSE_REWARD_METHODS: [Method; 2] = [Method::TaskLearnedDt, Method::TaskDt];
 
 /// One row: a label and one optional cell per column (`None` prints as "–").
 #[derive(Debug, Clone, PartialEq)]
@@ -133,11 +139,52 @@ impl ScoreTable {
                     .map(|m| cells.scores.get(&m).map_or(&[][..], Vec::as_slice));
                 table = table.row(label.clone(), &seeds);
             }
-            let paper = DATA_QUALITY_METHODS.map(|m| paper_data_quality(problem, q, m));
+            let paper = DATA_QUALITY_METHODS
+                .map(|m| paper_ablation(AblationTable::DataQuality, problem, q, m));
             if paper.iter().any(Option::is_some) {
                 table.rows.push(ScoreRow {
                     label: format!("{label} (paper)"),
                     cells: paper.to_vec(),
+                });
+            }
+        }
+        table
+    }
+
+    /// The sparse-reward ablation ("Ablation on sparse rewards"): columns Task-Learned-DT and
+    /// Task-DT, each on dense and on delayed data; rows are (problem id, row label, reward →
+    /// method → per-seed unseen scores), each followed by the paper's row where it has one.
+    pub fn by_sparse_reward<'a>(
+        rows: impl IntoIterator<Item = (&'a str, &'a str, &'a BTreeMap<String, MethodCells>)>,
+    ) -> Self {
+        let columns = SPARSE_REWARD_METHODS
+            .iter()
+            .flat_map(|m| REWARDS.map(|r| format!("{} ({r})", m.display_name())))
+            .collect();
+        let mut table = Self::new("Problem", columns);
+        for (problem, label, scores) in rows {
+            let seeds: Vec<&[f32]> = SPARSE_REWARD_METHODS
+                .iter()
+                .flat_map(|m| {
+                    REWARDS.map(|r| {
+                        scores
+                            .get(r)
+                            .and_then(|c| c.scores.get(m))
+                            .map_or(&[][..], Vec::as_slice)
+                    })
+                })
+                .collect();
+            table = table.row(label, &seeds);
+            let paper: Vec<Option<MeanStd>> = SPARSE_REWARD_METHODS
+                .iter()
+                .flat_map(|&m| {
+                    REWARDS.map(|r| paper_ablation(AblationTable::SparseReward, problem, r, m))
+                })
+                .collect();
+            if paper.iter().any(Option::is_some) {
+                table.rows.push(ScoreRow {
+                    label: format!("{label} (paper)"),
+                    cells: paper,
                 });
             }
         }
@@ -236,6 +283,27 @@ mod tests {
         assert_eq!(lines[5], "| Random | **10.00 ± 0.00** | 5.00 ± 0.00 | – |");
         assert_eq!(lines.len(), 7);
         assert_eq!(ScoreTable::by_data_quality("maze2d", &scores).rows.len(), 2);
+    }
+
+    #[test]
+    fn sparse_reward_table_pairs_dense_and_delayed_per_method() {
+        let cells = MethodCells {
+            scores: [(Method::TaskDt, vec![50.0])].into_iter().collect(),
+        };
+        let scores: BTreeMap<String, MethodCells> =
+            [("delayed".to_string(), cells)].into_iter().collect();
+        let md =
+            ScoreTable::by_sparse_reward([("ant-dir", "Ant-Direction", &scores)]).to_markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(
+            lines[0],
+            "| Problem | Task-Learned-DT (dense) | Task-Learned-DT (delayed) | Task-DT (dense) | Task-DT (delayed) |"
+        );
+        assert_eq!(lines[2], "| Ant-Direction | – | – | – | **50.00 ± 0.00** |");
+        assert_eq!(
+            lines[3],
+            "| Ant-Direction (paper) | **110.35 ± 9.10** | 102.15 ± 1.92 | 89.96 ± 4.41 | 88.92 ± 2.09 |"
+        );
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::str::FromStr;
 
 use data_gen::Quality;
 use eval::Method;
+use physics_envs::RewardVariant;
 use serde::Serialize;
 
 /// `--ablation`: a study that varies one setting instead of comparing the methods.
@@ -18,7 +19,13 @@ pub enum Ablation {
     /// Task-Learned-DT, Task-DT and Trajectory-DT trained on expert, medium and random SAC
     /// data (the paper's "Ablating different data qualities on Cheetah-Velocity").
     DataQuality,
+    /// Task-Learned-DT and Task-DT trained and evaluated with dense and with delayed rewards
+    /// (the paper's "Ablation on sparse rewards").
+    SparseReward,
 }
+
+/// The rewards of the sparse-reward ablation, in the paper's column order.
+pub const ABLATION_REWARDS: [RewardVariant; 2] = [RewardVariant::Dense, RewardVariant::Delayed];
 
 /// The training-data qualities of the data-quality ablation, in the paper's row order.
 pub const ABLATION_QUALITIES: [Quality; 3] = [Quality::Expert, Quality::Medium, Quality::Random];
@@ -32,6 +39,8 @@ pub struct RunSpec {
     pub prompt_len: Option<usize>,
     /// The training data's quality in the data-quality ablation (`None`: the expert data).
     pub quality: Option<Quality>,
+    /// The reward in the sparse-reward ablation (`None`: the dataset's own).
+    pub reward: Option<RewardVariant>,
     /// Training seed.
     pub seed: u64,
     /// `OUT/runs/{problem}__{method}__s{seed}`: its name is the job id.
@@ -68,6 +77,7 @@ pub fn run_specs(
                         method: Method::TaskLearnedDt,
                         prompt_len: Some(len),
                         quality: None,
+                        reward: None,
                         seed,
                         dir: runs.join(format!("{problem}__task-learned-dt-L{len}__s{seed}")),
                     });
@@ -81,6 +91,22 @@ pub fn run_specs(
                             method,
                             prompt_len,
                             quality: Some(quality),
+                            reward: None,
+                            seed,
+                            dir: runs.join(name),
+                        });
+                    }
+                }
+            }
+            Some(Ablation::SparseReward) => {
+                for reward in ABLATION_REWARDS {
+                    for &method in methods {
+                        let name = format!("{problem}__{}__{reward}__s{seed}", method.id());
+                        specs.push(RunSpec {
+                            method,
+                            prompt_len,
+                            quality: None,
+                            reward: Some(reward),
                             seed,
                             dir: runs.join(name),
                         });
@@ -93,6 +119,7 @@ pub fn run_specs(
                         method,
                         prompt_len,
                         quality: None,
+                        reward: None,
                         seed,
                         dir: runs.join(format!("{problem}__{}__s{seed}", method.id())),
                     });
@@ -273,6 +300,22 @@ mod tests {
             ]
         );
         assert_eq!(specs[3].quality, Some(Quality::Medium));
+        let sparse = run_specs(
+            "ant-dir",
+            Path::new("study"),
+            &[8],
+            &methods[1..],
+            None,
+            Some(Ablation::SparseReward),
+        );
+        let ids: Vec<String> = sparse.iter().map(RunSpec::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "ant-dir__task-dt__dense__s8",
+                "ant-dir__task-dt__delayed__s8"
+            ]
+        );
     }
 
     #[test]

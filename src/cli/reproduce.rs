@@ -13,7 +13,7 @@ use data_gen::{
 };
 use eval::{EvalResults, Method};
 use model::Policy;
-use physics_envs::Split;
+use physics_envs::{RewardVariant, Split};
 
 use super::eval_cmd::{EvalInputs, results_path, save_results};
 use super::lock::DirLock;
@@ -125,11 +125,23 @@ impl Study {
                  takes one expert dataset"
             );
         }
+        if ablation == Some(Ablation::SparseReward) {
+            let spec = problem.spec();
+            anyhow::ensure!(
+                spec.reward_variants.contains(&RewardVariant::Dense)
+                    && spec.reward_variants.contains(&RewardVariant::Delayed),
+                "--ablation sparse-reward needs a problem with dense and delayed rewards \
+                 (ml1-*, ml10, cheetah-vel, ant-dir); {} has {:?}",
+                args.env,
+                spec.reward_variants
+            );
+        }
         let methods: Vec<Method> = match (&args.methods, ablation) {
             (Some(list), _) => list.clone(),
             (None, Some(Ablation::DataQuality)) => {
                 vec![Method::TaskLearnedDt, Method::TaskDt, Method::TrajectoryDt]
             }
+            (None, Some(Ablation::SparseReward)) => vec![Method::TaskLearnedDt, Method::TaskDt],
             (None, _) => paper_methods(&args.env),
         };
         let specs = run_specs(
@@ -181,10 +193,17 @@ impl Study {
     /// The dataset a run trains on: the expert data, or its quality's in the data-quality
     /// ablation (a generation root's `{quality}/`).
     fn run_data(&self, spec: &RunSpec) -> PathBuf {
-        match spec.quality {
-            Some(q) => self.data.join(q.to_string()),
-            None => self.expert_dir(),
+        match (spec.quality, spec.reward) {
+            (Some(q), _) => self.data.join(q.to_string()),
+            (_, Some(RewardVariant::Delayed)) => self.delayed_dir(),
+            _ => self.expert_dir(),
         }
+    }
+
+    /// The sparse-reward ablation's delayed copy of the expert data, beside the data.
+    fn delayed_dir(&self) -> PathBuf {
+        let name = self.data.file_name().unwrap_or_default().to_string_lossy();
+        self.data.with_file_name(format!("{name}-delayed"))
     }
 
     /// The training options of one run: the preset's settings over `mpdt train`'s defaults.
@@ -290,10 +309,37 @@ impl Study {
         })
     }
 
+    /// The sparse-reward ablation's delayed copy of `expert`, written unless it is there.
+    fn ensure_delayed(&self, expert: &Dataset) -> anyhow::Result<()> {
+        if self.ablation != Some(Ablation::SparseReward) {
+            return Ok(());
+        }
+        let dir = self.delayed_dir();
+        let current = Dataset::open(&dir).is_ok_and(|d| {
+            let (m, e) = (d.manifest(), expert.manifest());
+            m.reward == RewardVariant::Delayed
+                && m.tasks.len() == e.tasks.len()
+                && m.episodes_per_task == e.episodes_per_task
+        });
+        if !current {
+            data_gen::delayed_copy::delayed_copy(expert, &dir)
+                .with_context(|| format!("writing the delayed copy {}", dir.display()))?;
+        }
+        Ok(())
+    }
+
     /// The study's dataset, generated under the data lock unless a matching one is there.
     /// SAC problems get a whole generation root (`streams/`, `{random,medium,expert}/`) from
     /// [`Self::sac_config`].
     fn ensure_data(&self) -> anyhow::Result<Dataset> {
+        let expert = self.ensure_expert_data()?;
+        self.ensure_delayed(&expert)?;
+        Ok(expert)
+    }
+
+    /// The study's expert data (a SAC generation's qualities with it), generated under the
+    /// data lock unless matching data are there.
+    fn ensure_expert_data(&self) -> anyhow::Result<Dataset> {
         if self.args.data.is_some() {
             return self.existing_data();
         }
@@ -354,15 +400,17 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
         eprintln!("{}: finished, skipped", spec.dir.display());
         return Ok(());
     }
-    let own = match spec.quality {
-        Some(q) if q != Quality::Expert => Some(Dataset::open(study.run_data(spec))?),
-        _ => None,
-    };
-    // a run on medium or random data: its own prompts, the expert's references
-    let (dataset, refs) = match &own {
-        Some(d) => (d, Some(expert)),
-        None => (expert, None),
-    };
+    // an ablation's run on other data (medium, random, delayed): its own prompts and reward;
+    // medium and random data take the expert's references
+    let data = study.run_data(spec);
+    let own = (data != study.expert_dir())
+        .then(|| Dataset::open(&data))
+        .transpose()?;
+    let dataset = own.as_ref().unwrap_or(expert);
+    let refs = spec
+        .quality
+        .is_some_and(|q| q != Quality::Expert)
+        .then_some(expert);
     let config: RunConfig = run_config(&study.train_args(spec), dataset)?;
     let name = spec.id();
     let path = stages_path(&spec.dir);

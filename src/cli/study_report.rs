@@ -6,11 +6,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use data_gen::Dataset;
-use eval::{Curve, EvalResults, LearningCurvePlot, MeanCurve, Report, StudyResults};
+use eval::{
+    AblationTable, Curve, EvalResults, LearningCurvePlot, MeanCurve, Method, Report, StudyResults,
+};
 use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
-use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
+use super::plan::{ABLATION_QUALITIES, ABLATION_REWARDS, Ablation, RunSpec};
 use super::reproduce::Study;
 use super::train::load_run_config;
 
@@ -48,15 +50,27 @@ pub struct StudyInfo {
     pub methods: Vec<String>,
     /// Whether it is the prompt-length ablation.
     pub ablation: bool,
-    /// Whether it is the data-quality ablation (absent in studies before it existed).
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub data_quality: bool,
+    /// The ablation over the training data, if it is one (`data-quality`, `sparse-reward`;
+    /// absent in studies before they existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_ablation: Option<String>,
     /// The stem of its learning-curve figure (`STEM.png`, `STEM.svg` in the study directory).
     pub curves: String,
     /// Wall seconds of all stages (data, every run's training and evaluation).
     pub wall_seconds: f64,
     /// The commit the binary that wrote the report was built from.
     pub commit: String,
+}
+
+/// The curve labels of an ablation over the training data: each method on each of `data`.
+fn labelled<D: std::fmt::Display>(methods: &[Method], data: &[D]) -> Vec<String> {
+    data.iter()
+        .flat_map(|d| {
+            methods
+                .iter()
+                .map(move |m| format!("{} ({d})", m.display_name()))
+        })
+        .collect()
 }
 
 impl StudyInfo {
@@ -103,6 +117,10 @@ impl<'a> StudyReport<'a> {
             (Some(Ablation::DataQuality), _, Some(q)) => {
                 format!("{} ({q})", spec.method.display_name())
             }
+            (Some(Ablation::SparseReward), _, _) => match spec.reward {
+                Some(r) => format!("{} ({r})", spec.method.display_name()),
+                None => spec.method.display_name().to_string(),
+            },
             _ => spec.method.display_name().to_string(),
         }
     }
@@ -122,8 +140,20 @@ impl<'a> StudyReport<'a> {
                 (Some(Ablation::PromptLength), Some(len), _) => {
                     problem.add_prompt_length(len, &results["test"]);
                 }
-                (Some(Ablation::DataQuality), _, Some(q)) => {
-                    problem.add_data_quality(&q.to_string(), spec.method, &results["test"]);
+                (Some(Ablation::DataQuality), _, Some(q)) => problem.add_ablation(
+                    AblationTable::DataQuality,
+                    &q.to_string(),
+                    spec.method,
+                    &results["test"],
+                ),
+                (Some(Ablation::SparseReward), _, _) => {
+                    let reward = spec.reward.map(|r| r.to_string()).unwrap_or_default();
+                    problem.add_ablation(
+                        AblationTable::SparseReward,
+                        &reward,
+                        spec.method,
+                        &results["test"],
+                    );
                 }
                 _ => {
                     for r in results.values() {
@@ -153,15 +183,8 @@ impl<'a> StudyReport<'a> {
                 .iter()
                 .map(|l| format!("L = {l}"))
                 .collect(),
-            Some(Ablation::DataQuality) => ABLATION_QUALITIES
-                .iter()
-                .flat_map(|q| {
-                    study
-                        .methods
-                        .iter()
-                        .map(move |m| format!("{} ({q})", m.display_name()))
-                })
-                .collect(),
+            Some(Ablation::DataQuality) => labelled(&study.methods, &ABLATION_QUALITIES),
+            Some(Ablation::SparseReward) => labelled(&study.methods, &ABLATION_REWARDS),
             None => study
                 .methods
                 .iter()
@@ -176,6 +199,7 @@ impl<'a> StudyReport<'a> {
         let curves_stem = match study.ablation {
             Some(Ablation::PromptLength) => "prompt_length_curves",
             Some(Ablation::DataQuality) => "data_quality_curves",
+            Some(Ablation::SparseReward) => "sparse_reward_curves",
             None => "learning_curves",
         };
         let stem = out.join(curves_stem);
@@ -241,7 +265,11 @@ impl<'a> StudyReport<'a> {
             seeds: preset.seeds.clone(),
             methods: study.methods.iter().map(|m| m.id().to_string()).collect(),
             ablation: study.ablation == Some(Ablation::PromptLength),
-            data_quality: study.ablation == Some(Ablation::DataQuality),
+            data_ablation: match study.ablation {
+                Some(Ablation::DataQuality) => Some("data-quality".into()),
+                Some(Ablation::SparseReward) => Some("sparse-reward".into()),
+                _ => None,
+            },
             curves: curves_stem.to_string(),
             wall_seconds: stages.values().sum(),
             commit: data_gen::BUILD_COMMIT.to_string(),

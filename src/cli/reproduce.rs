@@ -261,10 +261,12 @@ impl Study {
         let matches = m.problem == *problem
             && m.quality == "expert"
             && m.episodes_per_task == episodes
-            && self.qualities().iter().all(|q| {
-                Dataset::open(self.data.join(q.to_string()))
-                    .is_ok_and(|d| d.manifest().episodes_per_task == episodes)
-            });
+            // a SAC generation root holds every quality the study trains on
+            && (!self.sac
+                || self.qualities().iter().all(|q| {
+                    Dataset::open(self.data.join(q.to_string()))
+                        .is_ok_and(|d| d.manifest().episodes_per_task == episodes)
+                }));
         Ok(matches.then_some(ds))
     }
 

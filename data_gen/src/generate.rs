@@ -474,6 +474,20 @@ fn generation(cfg: &GenConfig, spec: &ProblemSpec, source: &Source) -> String {
 /// process dies, `out` is left as it was. Resumable: finished tasks are staged in
 /// `.NAME.mpdt-partial` beside `out`, and the same command run again simulates only the
 /// others (episodes are seeded by task and index, so the files are the same either way).
+///
+/// ```
+/// use data_gen::{Dataset, GenConfig, Quality, generate};
+/// let dir = tempfile::tempdir()?;
+/// let cfg = GenConfig::new("maze2d", Quality::Expert)
+///     .episodes(1)
+///     .prompt_episodes(1)
+///     .random_episodes(1);
+/// let report = generate(&cfg, &dir.path().join("maze"), &indicatif::ProgressBar::hidden())?;
+/// let data = Dataset::open(&report.dir)?;
+/// assert_eq!(data.manifest().tasks.len(), 26);
+/// assert_eq!(data.task(0)?.episodes().len(), 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn generate(cfg: &GenConfig, out: &Path, bar: &ProgressBar) -> Result<GenReport, DataError> {
     let problem = problem(&cfg.problem)?;
     let source = policy_for(problem.as_ref(), cfg.quality)?;

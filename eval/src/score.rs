@@ -19,6 +19,17 @@ pub struct ScoreRefs {
 /// `compute_episode_length_normalized_score`; D4RL `get_normalized_score` × 100).
 /// Returns `None` when the references coincide and the score is undefined; a negative span is
 /// kept, as the author's code keeps it.
+///
+/// ```
+/// use eval::{ScoreRefs, normalized_score};
+/// let refs = ScoreRefs { random: -300.0, expert: -20.0 };
+/// assert_eq!(normalized_score(-20.0, refs), Some(100.0));
+/// assert_eq!(normalized_score(-160.0, refs), Some(50.0));
+/// // an ML1-Reach-like span: a random arm out-earns the quick expert
+/// let reach = ScoreRefs { random: 800.0, expert: 300.0 };
+/// assert_eq!(normalized_score(900.0, reach), Some(-20.0));
+/// assert_eq!(normalized_score(1.0, ScoreRefs { random: 5.0, expert: 5.0 }), None);
+/// ```
 pub fn normalized_score(ret: f32, refs: ScoreRefs) -> Option<f32> {
     let span = refs.expert - refs.random;
     (span.abs() > f32::EPSILON).then(|| 100.0 * (ret - refs.random) / span)

@@ -314,6 +314,19 @@ pub trait Problem: Send + Sync {
 }
 
 /// Looks a problem up by id in the registry and builds it.
+///
+/// ```
+/// use physics_envs::{EnvOptions, Split, problem};
+/// let maze = problem("maze2d")?;
+/// let spec = maze.spec();
+/// let unseen: Vec<usize> = spec.tasks_in(Split::Test).map(|t| t.index).collect();
+/// let mut env = maze.make_env(unseen[0], EnvOptions::default())?;
+/// let obs = env.reset(7);
+/// let step = env.step(&vec![0.0; spec.act_dim])?;
+/// assert_eq!((obs.len(), step.obs.len()), (spec.obs_dim, spec.obs_dim));
+/// assert!(!step.truncated && step.fault.is_none());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn problem(id: &str) -> Result<Box<dyn Problem>, ProblemError> {
     let entry = REGISTRY.find(id).ok_or_else(|| ProblemError::Unknown {
         id: id.to_string(),

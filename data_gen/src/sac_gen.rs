@@ -334,10 +334,6 @@ pub fn generate_sac(
     if let Some(sizes) = cfg.rollouts {
         let plan = RolloutPlan::new(&streams, &groups, window)?;
         let conditions: Vec<Vec<f32>> = spec.tasks.iter().map(|t| t.param.clone()).collect();
-        progress.steps.set_length(
-            (spec.tasks.len() * (sizes.episodes + sizes.prompt_episodes + sizes.random_episodes))
-                as u64,
-        );
         return write_rollouts(
             store.problem(),
             &plan,

@@ -231,6 +231,7 @@ pub fn write_rollouts(
             .seed(seed)
             .reward(reward);
         let out = root.join(quality.to_string());
+        bar.set_prefix(format!("{quality} rollout episodes"));
         bar.set_position(0);
         let source = match quality {
             Quality::Random => policy_for(problem, quality)?,

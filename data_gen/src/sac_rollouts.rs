@@ -168,6 +168,11 @@ impl RolloutPlan {
             // every round plays one episode of each task; the last task's count is the rounds'
             let last = &streams[*group.last().expect("a learner has tasks")];
             let rounds = (last.episodes.len() + last.faulted) as u64;
+            if rounds == 0 {
+                return Err(DataError::Invalid(format!(
+                    "learner {g} has played no round: no snapshot to roll out"
+                )));
+            }
             for &t in group {
                 let returns: Vec<f32> = streams[t].episodes.iter().map(Episode::ret).collect();
                 let mean = |q| -> Result<f32, DataError> {

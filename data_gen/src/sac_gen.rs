@@ -178,12 +178,8 @@ impl SacGenConfig {
         match mode {
             "per-task" => Ok(base),
             "multi-task" if preset == "default" => {
-                let paper = physics_envs::problem(problem)?.spec().paper;
-                let sizes = RolloutSizes {
-                    episodes: paper.trajectories,
-                    prompt_episodes: paper.prompt_trajectories,
-                    random_episodes: crate::generate::RANDOM_REFERENCE_EPISODES,
-                };
+                let sizes =
+                    RolloutSizes::paper(problem, crate::generate::RANDOM_REFERENCE_EPISODES)?;
                 Ok(base
                     .steps_per_task(MULTI_TASK_STEPS)
                     .multi_task(learners)?
@@ -333,11 +329,9 @@ pub fn generate_sac(
     let faults: usize = streams.iter().map(|s| s.faulted).sum();
     if let Some(sizes) = cfg.rollouts {
         let plan = RolloutPlan::new(&streams, &groups, window)?;
-        let conditions: Vec<Vec<f32>> = spec.tasks.iter().map(|t| t.param.clone()).collect();
         return write_rollouts(
             store.problem(),
             &plan,
-            &conditions,
             store.dir(),
             sizes,
             cfg.seed,

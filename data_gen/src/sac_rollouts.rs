@@ -32,6 +32,7 @@
 
 use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -58,6 +59,19 @@ pub struct RolloutSizes {
     pub prompt_episodes: usize,
     /// Uniform-random episodes per task behind R_random.
     pub random_episodes: usize,
+}
+
+impl RolloutSizes {
+    /// The paper's sizes for `problem` (its task file's `[paper] trajectories` and
+    /// `prompt_trajectories`) with `random_episodes` behind R_random.
+    pub fn paper(problem: &str, random_episodes: usize) -> Result<Self, DataError> {
+        let paper = physics_envs::problem(problem)?.spec().paper;
+        Ok(Self {
+            episodes: paper.trajectories,
+            prompt_episodes: paper.prompt_trajectories,
+            random_episodes,
+        })
+    }
 }
 
 /// Where learner `g`'s actor after round `round` is kept, under `streams`.
@@ -175,47 +189,42 @@ impl RolloutPlan {
             }
             for &t in group {
                 let returns: Vec<f32> = streams[t].episodes.iter().map(Episode::ret).collect();
-                let mean = |q| -> Result<f32, DataError> {
-                    let r = quality_slice(&returns, q, window)?;
-                    Ok(returns[r].iter().sum::<f32>() / window as f32)
-                };
-                let medium = quality_slice(&returns, Quality::Medium, window)?;
+                let [random, medium, expert] = [Quality::Random, Quality::Medium, Quality::Expert]
+                    .map(|q| quality_slice(&returns, q, window));
+                let medium = medium?;
+                let mean = |r: Range<usize>| returns[r].iter().sum::<f32>() / window as f32;
                 tasks.push(TaskPlan {
                     task: t,
                     learner: g,
                     medium_round: ((medium.start + window / 2) as u64).min(rounds - 1),
                     expert_round: rounds - 1,
-                    window_returns: [
-                        mean(Quality::Random)?,
-                        mean(Quality::Medium)?,
-                        mean(Quality::Expert)?,
-                    ],
+                    window_returns: [mean(random?), mean(medium), mean(expert?)],
                 });
             }
         }
         tasks.sort_by_key(|t| t.task);
         Ok(Self { tasks })
     }
+}
 
-    /// The round of `quality`'s snapshot for `task`.
-    fn round(&self, task: usize, quality: Quality) -> u64 {
-        let t = &self.tasks[task];
+impl TaskPlan {
+    /// The round of `quality`'s snapshot.
+    fn round(&self, quality: Quality) -> u64 {
         match quality {
-            Quality::Expert => t.expert_round,
-            _ => t.medium_round,
+            Quality::Expert => self.expert_round,
+            _ => self.medium_round,
         }
     }
 }
 
 /// Writes `ROOT/{quality}` for each of `qualities` from rollouts of `plan`'s snapshots (kept
-/// under `streams`), `sizes` episodes per task; `conditions[t]` is appended to task `t`'s
-/// observations (empty for single-task learners). `wall` gives the generation's wall time so
-/// far for each manifest.
+/// under `streams`), `sizes` episodes per task. The snapshots are of goal-conditioned learners,
+/// so each task's parameter is appended to its observations. `wall` gives the generation's
+/// wall time so far for each manifest.
 #[allow(clippy::too_many_arguments)]
 pub fn write_rollouts(
     problem: &dyn Problem,
     plan: &RolloutPlan,
-    conditions: &[Vec<f32>],
     streams: &Path,
     sizes: RolloutSizes,
     seed: u64,
@@ -240,7 +249,7 @@ pub fn write_rollouts(
         bar.set_position(0);
         let source = match quality {
             Quality::Random => policy_for(problem, quality)?,
-            _ => snapshot_source(plan, quality, conditions, streams)?,
+            _ => snapshot_source(problem, plan, quality, streams)?,
         };
         reports.push(generate_from(problem, &cfg, source, &out, bar, Some(wall))?);
     }
@@ -250,16 +259,17 @@ pub fn write_rollouts(
 /// Each task's `quality` snapshot as the source of its episodes, with the snapshots' rounds
 /// and checksums as provenance.
 fn snapshot_source(
+    problem: &dyn Problem,
     plan: &RolloutPlan,
     quality: Quality,
-    conditions: &[Vec<f32>],
     streams: &Path,
 ) -> Result<Source, DataError> {
+    let tasks = &problem.spec().tasks;
     let mut loaded: BTreeMap<(usize, u64), (Arc<ActorSnapshot>, String)> = BTreeMap::new();
     let mut per_task = Vec::with_capacity(plan.tasks.len());
     let mut provenance = Vec::with_capacity(plan.tasks.len());
     for t in &plan.tasks {
-        let key = (t.learner, plan.round(t.task, quality));
+        let key = (t.learner, t.round(quality));
         let (snap, sha) = match loaded.entry(key) {
             Entry::Occupied(e) => e.into_mut(),
             Entry::Vacant(e) => {
@@ -267,7 +277,7 @@ fn snapshot_source(
                 e.insert((Arc::new(snap), sha))
             }
         };
-        per_task.push((Arc::clone(snap), conditions[t.task].clone()));
+        per_task.push((Arc::clone(snap), tasks[t.task].param.clone()));
         provenance.push(
             serde_json::json!({"task": t.task, "learner": key.0, "round": key.1, "sha256": sha}),
         );
@@ -335,7 +345,7 @@ mod tests {
         // jump: half-way 50; windows 4..7 (33.3) and 5..8 (66.7) tie, the earlier wins
         assert_eq!((t[1].medium_round, t[1].expert_round), (5, 9));
         assert_eq!(t[2].medium_round, 4);
-        assert_eq!(plan.round(2, Quality::Expert), 9);
+        assert_eq!(plan.tasks[2].round(Quality::Expert), 9);
         // a faulted episode is a round the stream does not hold
         let streams = [stream(&ramp, 1), stream(&jump, 0), stream(&back, 0)];
         let plan = RolloutPlan::new(&streams, &[vec![2, 0], vec![1]], 3).unwrap();

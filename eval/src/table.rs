@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use physics_envs::Split;
+use physics_envs::{RewardVariant, Split};
 
 use crate::{AblationTable, MeanStd, Method, MethodCells, paper_ablation, paper_score};
 
@@ -20,7 +20,7 @@ const DATA_QUALITY_METHODS: [Method; 3] =
     [Method::TaskLearnedDt, Method::TaskDt, Method::TrajectoryDt];
 
 /// The rewards of the paper's sparse-reward ablation, in its column order within a method.
-pub const REWARDS: [&str; 2] = ["dense", "delayed"];
+pub const REWARDS: [RewardVariant; 2] = [RewardVariant::Dense, RewardVariant::Delayed];
 
 /// The methods of the paper's sparse-reward ablation, in its column order.
 const SPARSE_REWARD_METHODS: [Method; 2] = [Method::TaskLearnedDt, Method::TaskDt];
@@ -100,8 +100,13 @@ impl ScoreTable {
 
     /// Appends the paper's row of a methods table for `problem`'s `split` tasks ("–" where
     /// the paper has no number); nothing if the paper has none at all.
-    pub fn paper_row(mut self, label: impl Into<String>, problem: &str, split: Split) -> Self {
+    pub fn paper_row(self, label: impl Into<String>, problem: &str, split: Split) -> Self {
         let cells = Method::ALL.map(|m| paper_score(problem, split, m)).to_vec();
+        self.published_row(label, cells)
+    }
+
+    /// Appends a row of the paper's published cells, unless the paper has none of them.
+    fn published_row(mut self, label: impl Into<String>, cells: Vec<Option<MeanStd>>) -> Self {
         if cells.iter().any(Option::is_some) {
             self.rows.push(ScoreRow {
                 label: label.into(),
@@ -141,12 +146,7 @@ impl ScoreTable {
             }
             let paper = DATA_QUALITY_METHODS
                 .map(|m| paper_ablation(AblationTable::DataQuality, problem, q, m));
-            if paper.iter().any(Option::is_some) {
-                table.rows.push(ScoreRow {
-                    label: format!("{label} (paper)"),
-                    cells: paper.to_vec(),
-                });
-            }
+            table = table.published_row(format!("{label} (paper)"), paper.to_vec());
         }
         table
     }
@@ -168,7 +168,7 @@ impl ScoreTable {
                 .flat_map(|m| {
                     REWARDS.map(|r| {
                         scores
-                            .get(r)
+                            .get(&r.to_string())
                             .and_then(|c| c.scores.get(m))
                             .map_or(&[][..], Vec::as_slice)
                     })
@@ -178,15 +178,12 @@ impl ScoreTable {
             let paper: Vec<Option<MeanStd>> = SPARSE_REWARD_METHODS
                 .iter()
                 .flat_map(|&m| {
-                    REWARDS.map(|r| paper_ablation(AblationTable::SparseReward, problem, r, m))
+                    REWARDS.map(|r| {
+                        paper_ablation(AblationTable::SparseReward, problem, &r.to_string(), m)
+                    })
                 })
                 .collect();
-            if paper.iter().any(Option::is_some) {
-                table.rows.push(ScoreRow {
-                    label: format!("{label} (paper)"),
-                    cells: paper,
-                });
-            }
+            table = table.published_row(format!("{label} (paper)"), paper);
         }
         table
     }

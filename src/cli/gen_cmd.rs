@@ -160,12 +160,8 @@ fn run_sac(args: &GenArgs, reward: Option<RewardVariant>) -> anyhow::Result<()> 
     match args.sac_datasets {
         Some(SacDatasets::Windows) => cfg = cfg.rollouts(None),
         Some(SacDatasets::Rollouts) if cfg.rollouts.is_none() => {
-            let paper = physics_envs::problem(&args.env)?.spec().paper;
-            cfg = cfg.rollouts(Some(RolloutSizes {
-                episodes: paper.trajectories,
-                prompt_episodes: paper.prompt_trajectories,
-                random_episodes: args.random_episodes,
-            }));
+            let sizes = RolloutSizes::paper(&args.env, args.random_episodes)?;
+            cfg = cfg.rollouts(Some(sizes));
         }
         _ => {}
     }

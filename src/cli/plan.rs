@@ -24,9 +24,6 @@ pub enum Ablation {
     SparseReward,
 }
 
-/// The rewards of the sparse-reward ablation, in the paper's column order.
-pub const ABLATION_REWARDS: [RewardVariant; 2] = [RewardVariant::Dense, RewardVariant::Delayed];
-
 /// The training-data qualities of the data-quality ablation, in the paper's row order.
 pub const ABLATION_QUALITIES: [Quality; 3] = [Quality::Expert, Quality::Medium, Quality::Random];
 
@@ -83,51 +80,38 @@ pub fn run_specs(
                     });
                 }
             }
-            Some(Ablation::DataQuality) => {
-                for quality in ABLATION_QUALITIES {
+            _ => {
+                for (quality, reward) in data_variants(ablation) {
+                    // a data ablation's runs name their data
+                    let data = quality
+                        .map(|q| format!("__{q}"))
+                        .or(reward.map(|r| format!("__{r}")))
+                        .unwrap_or_default();
                     for &method in methods {
-                        let name = format!("{problem}__{}__{quality}__s{seed}", method.id());
                         specs.push(RunSpec {
                             method,
                             prompt_len,
-                            quality: Some(quality),
-                            reward: None,
+                            quality,
+                            reward,
                             seed,
-                            dir: runs.join(name),
+                            dir: runs.join(format!("{problem}__{}{data}__s{seed}", method.id())),
                         });
                     }
-                }
-            }
-            Some(Ablation::SparseReward) => {
-                for reward in ABLATION_REWARDS {
-                    for &method in methods {
-                        let name = format!("{problem}__{}__{reward}__s{seed}", method.id());
-                        specs.push(RunSpec {
-                            method,
-                            prompt_len,
-                            quality: None,
-                            reward: Some(reward),
-                            seed,
-                            dir: runs.join(name),
-                        });
-                    }
-                }
-            }
-            None => {
-                for &method in methods {
-                    specs.push(RunSpec {
-                        method,
-                        prompt_len,
-                        quality: None,
-                        reward: None,
-                        seed,
-                        dir: runs.join(format!("{problem}__{}__s{seed}", method.id())),
-                    });
                 }
             }
         }
     }
     specs
+}
+
+/// The data every method of a study trains on: the expert data, or each quality of the
+/// data-quality ablation, or each reward of the sparse-reward ablation.
+fn data_variants(ablation: Option<Ablation>) -> Vec<(Option<Quality>, Option<RewardVariant>)> {
+    match ablation {
+        Some(Ablation::DataQuality) => ABLATION_QUALITIES.map(|q| (Some(q), None)).to_vec(),
+        Some(Ablation::SparseReward) => eval::REWARDS.map(|r| (None, Some(r))).to_vec(),
+        _ => vec![(None, None)],
+    }
 }
 
 /// What a job does.

@@ -402,18 +402,15 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
         eprintln!("{}: finished, skipped", spec.dir.display());
         return Ok(());
     }
-    // an ablation's run on other data (medium, random, delayed): its own prompts and reward;
-    // medium and random data take the expert's references
+    // an ablation's run on other data (medium, random, delayed): its own prompts and reward
     let data = study.run_data(spec);
     let own = (data != study.expert_dir())
         .then(|| Dataset::open(&data))
         .transpose()?;
     let dataset = own.as_ref().unwrap_or(expert);
-    let refs = spec
-        .quality
-        .is_some_and(|q| q != Quality::Expert)
-        .then_some(expert);
     let config: RunConfig = run_config(&study.train_args(spec), dataset)?;
+    // the run's references are the study's expert data (`Study::train_args`)
+    let refs = config.refs.as_ref().map(|_| expert);
     let name = spec.id();
     let path = stages_path(&spec.dir);
     let mut stages = load_stages(&path)?;

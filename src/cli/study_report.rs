@@ -12,7 +12,7 @@ use eval::{
 use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
-use super::plan::{ABLATION_QUALITIES, ABLATION_REWARDS, Ablation, RunSpec};
+use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
 use super::reproduce::Study;
 use super::train::load_run_config;
 
@@ -184,7 +184,7 @@ impl<'a> StudyReport<'a> {
                 .map(|l| format!("L = {l}"))
                 .collect(),
             Some(Ablation::DataQuality) => labelled(&study.methods, &ABLATION_QUALITIES),
-            Some(Ablation::SparseReward) => labelled(&study.methods, &ABLATION_REWARDS),
+            Some(Ablation::SparseReward) => labelled(&study.methods, &eval::REWARDS),
             None => study
                 .methods
                 .iter()

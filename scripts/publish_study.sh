@@ -2,7 +2,7 @@
 # Copies a finished study's report into docs/results under one name:
 #   scripts/publish_study.sh runs/ml1-reach-quick ml1-reach-quick
 # writes docs/results/NAME.md (its figure links renamed), NAME.json (results.json),
-# NAME-study.json (study.json) and NAME-curves.{png,svg}.
+# NAME-study.json (study.json), NAME-curves.{png,svg} and its rollout GIFs as NAME-rollouts/.
 set -euo pipefail
 study=${1:?usage: publish_study.sh STUDY_DIR NAME}
 name=${2:?usage: publish_study.sh STUDY_DIR NAME}
@@ -16,6 +16,10 @@ cp "$study/results.json" "$out/$name.json"
 cp "$study/study.json" "$out/$name-study.json"
 cp "$study/$stem.png" "$out/$name-curves.png"
 cp "$study/$stem.svg" "$out/$name-curves.svg"
-sed "s/($stem\.png)/($name-curves.png)/; s/($stem\.svg)/($name-curves.svg)/" \
+if compgen -G "$study/rollouts/*.gif" > /dev/null; then
+    mkdir -p "$out/$name-rollouts"
+    cp "$study"/rollouts/*.gif "$out/$name-rollouts/"
+fi
+sed "s/($stem\.png)/($name-curves.png)/; s/($stem\.svg)/($name-curves.svg)/; s/(rollouts\//($name-rollouts\//" \
     "$study/report.md" > "$out/$name.md"
 echo "published $study as docs/results/$name.{md,json} with its curves"

@@ -499,3 +499,50 @@ fn a_run_on_random_data_is_scored_against_the_expert_references() {
         "random data are scored against an expert dataset's returns",
     );
 }
+
+/// `mpdt eval --record` writes a GIF and its sidecar per chosen episode, and refuses episodes
+/// or tasks the evaluation does not run.
+#[test]
+fn eval_records_the_chosen_episodes() {
+    let root = tempfile::tempdir().unwrap();
+    let data = root.path().join("data");
+    let ok = gen_tiny_maze(&[], data.to_str().unwrap());
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let run = root.path().join("run");
+    let (d, r) = (data.to_str().unwrap(), run.to_str().unwrap());
+    let mut train = vec!["train", "--data", d, "--method", "task-dt", "--iters", "1"];
+    train.extend(["--steps-per-iter", "1", "--hidden", "16", "--layers", "1"]);
+    train.extend(["--batch-per-task", "1", "--out", r]);
+    let ok = mpdt(&train);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let films = root.path().join("films");
+    let f = films.to_str().unwrap();
+    let eval = ["eval", "--run", r, "--episodes", "2", "--record", f];
+    let with = |extra: &[&'static str]| [&eval[..], extra].concat();
+    fails_with_one_line(
+        &with(&["--record-episodes", "3"]),
+        "--record-episodes 3: the evaluation runs 2 episodes per task",
+    );
+    fails_with_one_line(&with(&["--record-tasks", "0"]), "task 0 is not a test task");
+    let ok = mpdt(&with(&["--record-tasks", "1,6"]));
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let mut names: Vec<String> = std::fs::read_dir(&films)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "Task-DT-task01-ep0.gif",
+            "Task-DT-task01-ep0.json",
+            "Task-DT-task06-ep0.gif",
+            "Task-DT-task06-ep0.json"
+        ]
+    );
+    let sidecar: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(films.join("Task-DT-task06-ep0.json")).unwrap())
+            .unwrap();
+    assert_eq!(sidecar["task"], 6);
+    assert!(sidecar["frames"].as_u64().unwrap() >= 2, "{sidecar}");
+}

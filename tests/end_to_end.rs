@@ -41,6 +41,26 @@ fn maze2d_study_end_to_end() {
     );
     assert!(report.contains("unseen tasks") && report.contains("seen (training) tasks"));
     assert!(out.join("learning_curves.png").exists() && out.join("learning_curves.svg").exists());
+    // one film per method of the first seed, each embedded in the report
+    for method in [
+        "Task-Learned-DT",
+        "Task-DT",
+        "Trajectory-DT",
+        "Pure-Learned-DT",
+        "DT",
+    ] {
+        let gif = format!("rollouts/{method}.gif");
+        assert!(out.join(&gif).exists(), "{gif}");
+        assert!(
+            report.contains(&format!("]({gif})")),
+            "{gif} embedded:\n{report}"
+        );
+    }
+    assert_eq!(
+        report.matches("](rollouts/").count(),
+        5,
+        "the first seed's only"
+    );
 
     // Every cell of both tables is a finite score whose text in the report is what results.json holds.
     let maze = study

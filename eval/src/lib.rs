@@ -9,11 +9,13 @@
 pub mod curves;
 pub mod dt_policy;
 pub mod error;
+pub mod film;
 pub mod improvement;
 pub mod io;
 pub mod paper;
 pub mod plot;
 pub mod policy;
+pub mod record;
 pub mod report;
 pub mod results;
 pub mod rollout;
@@ -30,10 +32,11 @@ pub use model::Method;
 pub use paper::{AblationTable, PaperTable, paper_ablation, paper_score};
 pub use plot::{LabelledCurve, LearningCurvePlot, PlotFiles};
 pub use policy::{BatchPolicy, EpisodeContext};
-pub use report::{PlotLink, Report, ReportFiles, StageTime};
+pub use report::{PlotLink, Report, ReportFiles, RolloutLink, StageTime};
 pub use results::{EvalResults, TaskResult};
 pub use rollout::{
-    DEFAULT_EPISODES_PER_TASK, EpisodeOutcome, RolloutConfig, RolloutOutput, TaskOutcome, rollout,
+    DEFAULT_EPISODES_PER_TASK, EpisodeOutcome, RolloutConfig, RolloutObserver, RolloutOutput,
+    TaskOutcome, rollout, rollout_observed,
 };
 pub use score::{ScoreRefs, normalized_score};
 pub use stats::MeanStd;

@@ -27,6 +27,15 @@ pub struct PlotLink {
     pub files: PlotFiles,
 }
 
+/// A rollout GIF to embed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RolloutLink {
+    /// Caption under the animation.
+    pub caption: String,
+    /// The GIF; a path under the report directory is written relative to it.
+    pub gif: PathBuf,
+}
+
 /// Wall time of one pipeline stage (gen, train, eval, ...).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageTime {
@@ -46,6 +55,9 @@ pub struct Report {
     pub study: StudyResults,
     /// Figures in order.
     pub plots: Vec<PlotLink>,
+    /// Rollout animations in order.
+    #[serde(default)]
+    pub rollouts: Vec<RolloutLink>,
     /// (setting, value) pairs of the preset / hyper-parameters, in order.
     pub hyperparameters: Vec<(String, String)>,
     /// Stage timings in order.
@@ -141,6 +153,7 @@ impl Report {
             title: title.into(),
             study,
             plots: Vec::new(),
+            rollouts: Vec::new(),
             hyperparameters: Vec::new(),
             stage_times: Vec::new(),
             versions: Vec::new(),
@@ -152,6 +165,15 @@ impl Report {
         self.plots.push(PlotLink {
             caption: caption.into(),
             files,
+        });
+        self
+    }
+
+    /// Embeds a rollout GIF.
+    pub fn rollout(mut self, caption: impl Into<String>, gif: PathBuf) -> Self {
+        self.rollouts.push(RolloutLink {
+            caption: caption.into(),
+            gif,
         });
         self
     }
@@ -263,17 +285,31 @@ impl Report {
             );
             out.push_str(&ScoreTable::by_sparse_reward(sparse).to_markdown());
         }
+        let rel = |path: &Path| path.strip_prefix(dir).unwrap_or(path).display().to_string();
         if !self.plots.is_empty() {
             out.push_str("\n## Learning curves\n\n");
             for p in &self.plots {
-                let rel =
-                    |path: &Path| path.strip_prefix(dir).unwrap_or(path).display().to_string();
                 writeln!(
                     out,
                     "![{c}]({png})\n\n*{c}* ([SVG]({svg}))\n",
                     c = p.caption,
                     png = rel(&p.files.png),
                     svg = rel(&p.files.svg)
+                )
+                .expect("writing to a String");
+            }
+        }
+        if !self.rollouts.is_empty() {
+            out.push_str(
+                "\n## Rollouts\n\nOne scored episode of an unseen task per method (its first \
+                 evaluation episode), drawn from the simulator's collision geometry.\n\n",
+            );
+            for r in &self.rollouts {
+                writeln!(
+                    out,
+                    "![{c}]({gif})\n\n*{c}*\n",
+                    c = r.caption,
+                    gif = rel(&r.gif)
                 )
                 .expect("writing to a String");
             }

@@ -9,7 +9,7 @@
 //! results do not depend on the number of threads.
 
 use physics_envs::seeding::derive_seed;
-use physics_envs::{EnvOptions, Fault, Problem, Split, VecEnv};
+use physics_envs::{Env, EnvOptions, Fault, Problem, Split, Step, VecEnv};
 use serde::{Deserialize, Serialize};
 
 use crate::{BatchPolicy, EpisodeContext, EvalError, EvalTask};
@@ -101,6 +101,42 @@ pub struct RolloutOutput {
     pub env_steps: usize,
 }
 
+/// Watches chosen episodes of a rollout step by step (the rollout recorder, `crate::record`).
+pub trait RolloutObserver {
+    /// Whether to watch episode `episode` of task `task`.
+    fn watches(&self, task: usize, episode: usize) -> bool;
+    /// A watched episode's environment after its reset (`step` is `None`, `t` = 0) and after
+    /// its step `t` (1-based) with that step's result.
+    fn observe(
+        &mut self,
+        task: usize,
+        episode: usize,
+        t: usize,
+        env: &dyn Env,
+        step: Option<&Step>,
+    );
+    /// A watched episode is over.
+    fn finish(
+        &mut self,
+        task: usize,
+        episode: usize,
+        outcome: &EpisodeOutcome,
+    ) -> Result<(), EvalError>;
+}
+
+/// Watching nothing: a plain evaluation.
+impl RolloutObserver for () {
+    fn watches(&self, _task: usize, _episode: usize) -> bool {
+        false
+    }
+
+    fn observe(&mut self, _: usize, _: usize, _: usize, _: &dyn Env, _: Option<&Step>) {}
+
+    fn finish(&mut self, _: usize, _: usize, _: &EpisodeOutcome) -> Result<(), EvalError> {
+        Ok(())
+    }
+}
+
 /// The engine's record of one episode: its full history and running totals.
 struct Episode {
     task: usize,
@@ -112,6 +148,8 @@ struct Episode {
     success: bool,
     fault: Option<Fault>,
     live: bool,
+    /// A [`RolloutObserver`] watches it.
+    watched: bool,
 }
 
 impl Episode {
@@ -171,6 +209,18 @@ pub fn rollout(
     config: &RolloutConfig,
     policy: &mut dyn BatchPolicy,
 ) -> Result<RolloutOutput, EvalError> {
+    rollout_observed(problem, tasks, config, policy, &mut ())
+}
+
+/// [`rollout`], showing the episodes `observer` watches to it as they run: a watched episode
+/// is the scored episode itself, not a replay.
+pub fn rollout_observed(
+    problem: &dyn Problem,
+    tasks: &[EvalTask],
+    config: &RolloutConfig,
+    policy: &mut dyn BatchPolicy,
+    observer: &mut dyn RolloutObserver,
+) -> Result<RolloutOutput, EvalError> {
     check_inputs(problem, tasks, config)?;
     let spec = problem.spec();
     let (act_dim, limit) = (spec.act_dim, spec.episode_len);
@@ -193,12 +243,16 @@ pub fn rollout(
                 success: false,
                 fault: None,
                 live: true,
+                watched: observer.watches(task.index, e),
             });
         }
     }
     let mut venv = VecEnv::new(envs);
-    for (ep, obs) in episodes.iter_mut().zip(venv.reset(&seeds)) {
+    for (i, (ep, obs)) in episodes.iter_mut().zip(venv.reset(&seeds)).enumerate() {
         ep.states.extend_from_slice(&obs);
+        if ep.watched {
+            observer.observe(ep.task, ep.episode, 0, &*venv.envs()[i], None);
+        }
     }
 
     let timesteps: Vec<u32> = (0..limit as u32).collect();
@@ -249,9 +303,16 @@ pub fn rollout(
                 .extend_from_slice(&batch_actions[i * act_dim..(i + 1) * act_dim]);
             ep.ret += f64::from(step.reward);
             ep.success |= step.success;
+            if ep.watched {
+                let t = ep.rtg.len();
+                observer.observe(ep.task, ep.episode, t, &*venv.envs()[i], Some(&step));
+            }
             if step.done() {
                 ep.live = false;
                 ep.fault = step.fault;
+                if ep.watched {
+                    observer.finish(ep.task, ep.episode, &ep.outcome())?;
+                }
             } else {
                 let rtg = ep.rtg[ep.rtg.len() - 1] - step.reward;
                 ep.rtg.push(rtg);

@@ -5,13 +5,13 @@
 use physics_envs::seeding::derive_seed;
 use physics_envs::time_limit::TimeLimit;
 use physics_envs::{
-    DataSource, Env, EnvError, EnvOptions, EpisodeEnd, Fault, PaperDefaults, Privileged, Problem,
-    ProblemError, ProblemSpec, RewardVariant, Split, Step, Task,
+    Camera, DataSource, Env, EnvError, EnvOptions, EpisodeEnd, Fault, PaperDefaults, Plane,
+    Privileged, Problem, ProblemError, ProblemSpec, RewardVariant, Scene, Split, Step, Task,
 };
 
 use eval::{
-    BatchPolicy, EpisodeContext, EvalError, EvalResults, EvalTask, RolloutConfig, ScoreRefs,
-    rollout,
+    BatchPolicy, EpisodeContext, EpisodeOutcome, EvalError, EvalResults, EvalTask, RolloutConfig,
+    RolloutObserver, ScoreRefs, rollout, rollout_observed,
 };
 
 /// Task i's episodes last `2 + 2i` steps (2, 4, 6); reward = 1 + action[0]; the observation is
@@ -58,6 +58,15 @@ impl MockProblem {
                     prompt_trajectories: 1,
                 },
                 physics_revision: "mock-s1-000000000000".into(),
+                cameras: vec![Camera {
+                    plane: Plane::Xy,
+                    half_width: 1.0,
+                    half_height: 1.0,
+                    center: [0.0; 3],
+                    follow: false,
+                    ground: false,
+                    near_cut: None,
+                }],
             },
             faults: false,
             endless: false,
@@ -105,6 +114,10 @@ impl Env for MockEnv {
             qvel: vec![],
             goal: vec![],
         }
+    }
+    /// The step count as the caption: what an observer can check it was shown.
+    fn scene(&self) -> Scene {
+        Scene::default().with_caption(self.t.to_string())
     }
 }
 
@@ -224,6 +237,76 @@ fn one_act_call_per_step_with_exactly_the_live_episodes_and_their_full_history()
             assert_eq!(e.success, len > 3, "success at t = 3 needs 4 steps");
         }
     }
+}
+
+/// Logs what a rollout shows it of the episodes it watches.
+#[derive(Default)]
+struct Watcher {
+    seen: Vec<(usize, usize, usize, String, Option<f32>)>,
+    finished: Vec<(usize, usize, EpisodeOutcome)>,
+}
+
+impl RolloutObserver for Watcher {
+    fn watches(&self, task: usize, episode: usize) -> bool {
+        (task, episode) == (1, 0) || (task, episode) == (2, 1)
+    }
+    fn observe(
+        &mut self,
+        task: usize,
+        episode: usize,
+        t: usize,
+        env: &dyn Env,
+        step: Option<&Step>,
+    ) {
+        let caption = env.scene().caption;
+        self.seen
+            .push((task, episode, t, caption, step.map(|s| s.reward)));
+    }
+    fn finish(&mut self, task: usize, episode: usize, o: &EpisodeOutcome) -> Result<(), EvalError> {
+        self.finished.push((task, episode, *o));
+        Ok(())
+    }
+}
+
+#[test]
+fn an_observer_sees_its_episodes_reset_then_every_step_then_their_end() {
+    let problem = MockProblem::new();
+    let tasks = [0, 1, 2].map(|i| EvalTask::expert(i, refs(0.0, 10.0)));
+    let config = RolloutConfig::new(SEED).episodes_per_task(2);
+    let mut watcher = Watcher::default();
+    let out = rollout_observed(
+        &problem,
+        &tasks,
+        &config,
+        &mut Recorder::default(),
+        &mut watcher,
+    )
+    .unwrap();
+    assert_eq!(
+        out,
+        rollout(&problem, &tasks, &config, &mut Recorder::default()).unwrap()
+    );
+    for (task, episode) in [(1, 0), (2, 1)] {
+        let len = 2 + 2 * task;
+        let seen: Vec<_> = watcher
+            .seen
+            .iter()
+            .filter(|s| (s.0, s.1) == (task, episode))
+            .cloned()
+            .collect();
+        let expected: Vec<_> = (0..=len)
+            .map(|t| {
+                let reward = (t > 0).then(|| 1.0 + 0.25 * (t - 1) as f32);
+                (task, episode, t, t.to_string(), reward)
+            })
+            .collect();
+        assert_eq!(seen, expected, "task {task} episode {episode}");
+    }
+    assert_eq!(watcher.seen.len(), 5 + 7, "only the watched episodes");
+    let finished: Vec<_> = watcher.finished.iter().map(|f| (f.0, f.1)).collect();
+    assert_eq!(finished, [(1, 0), (2, 1)], "in the order they ended");
+    assert_eq!(watcher.finished[0].2, out.tasks[1].episodes[0]);
+    assert_eq!(watcher.finished[1].2, out.tasks[2].episodes[1]);
 }
 
 #[test]

@@ -96,7 +96,9 @@ impl TrainConfig {
     }
 }
 
-/// One `metrics.jsonl` line, also passed to the progress callback.
+/// One `metrics.jsonl` line, also passed to the progress callback. Metric names are
+/// namespaced as CleanRL's logs are (`losses/…`, `charts/…`), so `scripts/jsonl_to_tensorboard.py`
+/// groups them alike for DT and SAC; files written before read through the old names.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterMetrics {
     /// Completed iterations (1-based).
@@ -104,12 +106,16 @@ pub struct IterMetrics {
     /// Completed gradient steps.
     pub step: u64,
     /// Mean training loss over the iteration's steps.
+    #[serde(rename = "losses/action_loss", alias = "loss")]
     pub loss: f64,
     /// Learning rate of the last step.
+    #[serde(rename = "charts/learning_rate", alias = "lr")]
     pub lr: f64,
     /// Mean pre-clip global gradient norm.
+    #[serde(rename = "losses/grad_norm", alias = "grad_norm")]
     pub grad_norm: f64,
     /// Trained tokens (rows × T) per wall-clock second.
+    #[serde(rename = "charts/tokens_per_sec", alias = "tokens_per_sec")]
     pub tokens_per_sec: f64,
     /// What the periodic evaluation reported at this iteration, if it ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -42,9 +42,21 @@ fn run_directory_has_config_metrics_and_a_loadable_checkpoint() {
     let metrics = std::fs::read_to_string(dir.path().join("metrics.jsonl")).unwrap();
     assert_eq!(metrics.lines().count(), 4);
     let line: serde_json::Value = serde_json::from_str(metrics.lines().next().unwrap()).unwrap();
-    for key in ["iter", "step", "loss", "lr", "grad_norm", "tokens_per_sec"] {
+    let keys = [
+        "iter",
+        "step",
+        "losses/action_loss",
+        "charts/learning_rate",
+        "losses/grad_norm",
+        "charts/tokens_per_sec",
+    ];
+    for key in keys {
         assert!(line.get(key).is_some(), "metrics line lacks {key}");
     }
+    // a line of the names before the namespacing still reads
+    let old = r#"{"iter":1,"step":2,"loss":0.5,"lr":0.001,"grad_norm":0.2,"tokens_per_sec":9.0}"#;
+    let m: model::IterMetrics = serde_json::from_str(old).unwrap();
+    assert_eq!((m.loss, m.lr, m.grad_norm), (0.5, 0.001, 0.2));
     let path = dir.path().join("checkpoint.safetensors");
     let mut policy = Policy::load(&path).unwrap();
     assert_eq!(policy.model.params, ck.model.params);

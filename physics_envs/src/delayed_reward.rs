@@ -7,7 +7,7 @@
 //! (evaluation, random data) and [`delay_rewards`], which rewrites a dense learner's recorded
 //! episodes for a dataset, so both give the same `f32` at the same step.
 
-use crate::{Env, EnvError, Privileged, Step};
+use crate::{Env, EnvError, Privileged, Scene, Step};
 
 /// The running return of the current episode, released at its last step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -78,6 +78,10 @@ impl<E: Env> Env for DelayedReward<E> {
     fn privileged(&self) -> Privileged {
         self.inner.privileged()
     }
+
+    fn scene(&self) -> Scene {
+        self.inner.scene()
+    }
 }
 
 #[cfg(test)]
@@ -125,6 +129,10 @@ mod tests {
                 qvel: vec![],
                 goal: vec![],
             }
+        }
+
+        fn scene(&self) -> Scene {
+            Scene::default()
         }
     }
 

@@ -1,6 +1,6 @@
 //! The environment interface every robot/task pair implements.
 
-use crate::EnvError;
+use crate::{EnvError, Scene};
 
 /// Why an episode was ended by the simulator rather than by the task.
 #[derive(
@@ -63,6 +63,9 @@ pub trait Env: Send {
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError>;
     /// The privileged view for scripted experts.
     fn privileged(&self) -> Privileged;
+    /// What the environment looks like now, for the rollout recorder (empty before the first
+    /// reset of an environment that builds its world there).
+    fn scene(&self) -> Scene;
 }
 
 /// A boxed environment is one, so wrappers stack on what a problem chose at run time.
@@ -85,6 +88,10 @@ impl<E: Env + ?Sized> Env for Box<E> {
 
     fn privileged(&self) -> Privileged {
         (**self).privileged()
+    }
+
+    fn scene(&self) -> Scene {
+        (**self).scene()
     }
 }
 

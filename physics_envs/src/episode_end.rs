@@ -6,7 +6,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Env, EnvError, Privileged, Step};
+use crate::{Env, EnvError, Privileged, Scene, Step};
 
 /// The episode-end rule of a problem's environments.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -88,6 +88,10 @@ impl<E: Env> Env for EndAtSuccess<E> {
     fn privileged(&self) -> Privileged {
         self.inner.privileged()
     }
+
+    fn scene(&self) -> Scene {
+        self.inner.scene()
+    }
 }
 
 #[cfg(test)]
@@ -129,6 +133,10 @@ mod tests {
                 qvel: Vec::new(),
                 goal: Vec::new(),
             }
+        }
+
+        fn scene(&self) -> Scene {
+            Scene::default()
         }
     }
 

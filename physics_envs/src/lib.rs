@@ -18,6 +18,7 @@ pub mod problem;
 pub mod registry;
 pub mod revision;
 pub mod robots;
+pub mod scene;
 pub mod seeding;
 pub mod tasks;
 pub mod time_limit;
@@ -32,4 +33,5 @@ pub use problem::{
     EnvOptions, PROBLEM_IDS, PROBLEMS, Problem, ProblemEntry, ProblemSpec, RewardVariant, Split,
     Task, problem, problem_ids, register_problem,
 };
+pub use scene::{Bone, Camera, Mesh, Part, Plane, Scene};
 pub use vec_env::VecEnv;

@@ -14,7 +14,7 @@ use crate::tasks::maze_goal::Maze2d;
 use crate::tasks::ml1::{Ml1, Ml1Kind};
 use crate::tasks::ml10::Ml10;
 use crate::time_limit::TimeLimit;
-use crate::{Env, ProblemError};
+use crate::{Camera, Env, ProblemError};
 
 /// One entry of the problem registry: an id and how to build the problem. Everything else a
 /// problem declares (dimensions, tasks, splits, the paper's defaults and its data source) comes
@@ -201,6 +201,8 @@ pub struct ProblemSpec {
     pub paper: PaperDefaults,
     /// What its datasets are simulated with ([`crate::revision`]); manifests record it.
     pub physics_revision: String,
+    /// How the rollout recorder films it (the task file's `[[camera]]` tables), at least one.
+    pub cameras: Vec<Camera>,
 }
 
 impl ProblemSpec {

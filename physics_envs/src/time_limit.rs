@@ -1,7 +1,7 @@
 //! The episode time limit as a wrapper, so robots and tasks never count steps themselves
 //! (Brax `EpisodeWrapper`, Gym `TimeLimit`).
 
-use crate::{Env, EnvError, Privileged, Step};
+use crate::{Env, EnvError, Privileged, Scene, Step};
 
 /// Ends every episode after `limit` steps with `truncated = true`, and refuses to step an
 /// episode that is over.
@@ -62,5 +62,9 @@ impl<E: Env> Env for TimeLimit<E> {
 
     fn privileged(&self) -> Privileged {
         self.inner.privileged()
+    }
+
+    fn scene(&self) -> Scene {
+        self.inner.scene()
     }
 }

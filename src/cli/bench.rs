@@ -195,7 +195,7 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
     let trajectory = run.train.model.prompt.prompt_steps() > 0;
     let inputs = EvalInputs::load(&dataset, None, Split::Test, trajectory)?;
     let start = Instant::now();
-    let out = inputs.rollout(&m.problem, policy, args.episodes, 0)?;
+    let out = inputs.rollout(&m.problem, policy, args.episodes, 0, &mut ())?;
     let seconds = start.elapsed().as_secs_f64();
     let rate = out.env_steps as f64 / seconds;
     let record = json!({"env": args.env, "method": args.method.id(), "tasks": out.tasks.len(), "episodes_per_task": args.episodes, "env_steps": out.env_steps, "policy_calls": out.policy_calls, "seconds": seconds, "steps_per_sec": rate.round(), "ms_per_policy_call": 1e3 * seconds / out.policy_calls as f64});

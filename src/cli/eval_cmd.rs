@@ -7,7 +7,11 @@ use anyhow::Context;
 use clap::Args;
 use data_gen::Dataset;
 use eval::dt_policy::DtPolicy;
-use eval::{EvalResults, EvalTask, RolloutConfig, RolloutOutput, ScoreRefs, rollout};
+use eval::record::{RecordChoice, Recorder};
+use eval::{
+    EvalResults, EvalTask, RolloutConfig, RolloutObserver, RolloutOutput, ScoreRefs,
+    rollout_observed,
+};
 use model::{Policy, TaskData};
 use physics_envs::{EnvOptions, Split};
 
@@ -39,6 +43,16 @@ pub struct EvalArgs {
     /// Print the results as JSON.
     #[arg(long)]
     json: bool,
+    /// Write an animated GIF of each recorded episode into this directory (the scored
+    /// episodes themselves, drawn through the problem's cameras).
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// With `--record`: the first this many episodes of each task.
+    #[arg(long, default_value_t = 1, requires = "record")]
+    record_episodes: usize,
+    /// With `--record`: only these task indices (default: every evaluated task).
+    #[arg(long, value_delimiter = ',', requires = "record")]
+    record_tasks: Option<Vec<usize>>,
 }
 
 /// What an evaluation needs from the dataset: per task its score references and target
@@ -125,21 +139,33 @@ impl EvalInputs {
         })
     }
 
+    /// The evaluated task indices, in order.
+    pub fn task_indices(&self) -> Vec<usize> {
+        self.tasks.iter().map(|t| t.index).collect()
+    }
+
     /// Runs `policy` on the tasks: `episodes` per task, all together, with evaluation seed
-    /// `seed`.
+    /// `seed`, showing `observer` the episodes it watches.
     pub fn rollout(
         &self,
         problem: &str,
         policy: Policy,
         episodes: usize,
         seed: u64,
+        observer: &mut dyn RolloutObserver,
     ) -> anyhow::Result<RolloutOutput> {
         let problem = physics_envs::problem(problem)?;
         let mut dt = DtPolicy::new(policy, &self.prompts, seed)?;
         let config = RolloutConfig::new(seed)
             .episodes_per_task(episodes)
             .env_options(self.options);
-        Ok(rollout(problem.as_ref(), &self.tasks, &config, &mut dt)?)
+        Ok(rollout_observed(
+            problem.as_ref(),
+            &self.tasks,
+            &config,
+            &mut dt,
+            observer,
+        )?)
     }
 
     /// Evaluates `policy` as [`Self::rollout`] runs it and scores the episodes.
@@ -149,8 +175,9 @@ impl EvalInputs {
         policy: Policy,
         episodes: usize,
         seed: u64,
+        observer: &mut dyn RolloutObserver,
     ) -> anyhow::Result<EvalResults> {
-        let output = self.rollout(problem, policy, episodes, seed)?;
+        let output = self.rollout(problem, policy, episodes, seed, observer)?;
         Ok(EvalResults::new(&output, &self.tasks)?)
     }
 }
@@ -158,6 +185,11 @@ impl EvalInputs {
 /// The results file of a run: the latest evaluation of each split.
 pub fn results_path(run: &Path) -> PathBuf {
     run.join("results.json")
+}
+
+/// Where a study's run keeps the GIF of its first unseen-task episode.
+pub fn rollouts_dir(run: &Path) -> PathBuf {
+    run.join("rollouts")
 }
 
 /// Adds `results` to `RUN/results.json` (keyed by split), atomically.
@@ -195,6 +227,28 @@ pub fn print_table(results: &EvalResults) {
     );
 }
 
+/// Checks that `--record` asks for episodes the evaluation runs: at least one, no more than
+/// `episodes` per task, tasks of the evaluated split.
+fn check_record_choice(
+    choice: &RecordChoice,
+    evaluated: &[usize],
+    episodes: usize,
+    split: Split,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (1..=episodes).contains(&choice.episodes),
+        "--record-episodes {}: the evaluation runs {episodes} episodes per task",
+        choice.episodes
+    );
+    for t in choice.tasks.iter().flatten() {
+        anyhow::ensure!(
+            evaluated.contains(t),
+            "--record-tasks: task {t} is not a {split} task (they are {evaluated:?})"
+        );
+    }
+    Ok(())
+}
+
 /// Evaluates the run's final checkpoint and stores the results.
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let split = args.split;
@@ -223,8 +277,34 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
     let trajectory = policy.model.config.prompt.prompt_steps() > 0;
     let inputs = EvalInputs::load(&dataset, refs.as_ref(), split, trajectory)?;
-    let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed)?;
+    let mut recorder = match &args.record {
+        Some(dir) => {
+            let choice = RecordChoice {
+                episodes: args.record_episodes,
+                tasks: args.record_tasks.clone(),
+            };
+            check_record_choice(&choice, &inputs.task_indices(), args.episodes, split)?;
+            let label = config.train.model.prompt.method().display_name();
+            Some(Recorder::new(spec.spec(), label, dir, choice))
+        }
+        None => None,
+    };
+    let observer: &mut dyn RolloutObserver = match &mut recorder {
+        Some(r) => r,
+        None => &mut (),
+    };
+    let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed, observer)?;
     save_results(&args.run, &results)?;
+    for r in recorder.iter().flat_map(Recorder::recordings) {
+        eprintln!(
+            "recorded task {} episode {} ({} frames, return {:.2}): {}",
+            r.task,
+            r.episode,
+            r.frames,
+            r.outcome.ret,
+            r.path.display()
+        );
+    }
     if args.json {
         println!("{}", serde_json::to_string(&results)?);
     } else {

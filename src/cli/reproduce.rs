@@ -11,11 +11,12 @@ use clap::Args;
 use data_gen::{
     Dataset, GenConfig, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
 };
-use eval::{EvalResults, Method};
+use eval::record::{RecordChoice, Recorder};
+use eval::{EvalResults, Method, RolloutObserver};
 use model::Policy;
 use physics_envs::{RewardVariant, Split};
 
-use super::eval_cmd::{EvalInputs, results_path, save_results};
+use super::eval_cmd::{EvalInputs, results_path, rollouts_dir, save_results};
 use super::lock::DirLock;
 use super::plan::{
     ABLATION_QUALITIES, Ablation, RunSpec, Shard, data_job_id, jobs, report_job_id, run_specs,
@@ -425,7 +426,20 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
         ] {
             let policy = Policy::load(&spec.dir.join("checkpoint.safetensors"))?;
             let inputs = EvalInputs::load(dataset, refs, split, trajectory)?;
-            let results = inputs.evaluate(&config.problem, policy, episodes, 0)?;
+            // the film of the report: the first unseen task's first scored episode
+            let choice = RecordChoice {
+                episodes: 1,
+                tasks: Some(inputs.task_indices().into_iter().take(1).collect()),
+            };
+            let label = spec.method.display_name();
+            let problem = physics_envs::problem(&config.problem)?;
+            let dir = rollouts_dir(&spec.dir);
+            let mut recorder = Recorder::new(problem.spec(), label, &dir, choice);
+            let observer: &mut dyn RolloutObserver = match split {
+                Split::Test => &mut recorder,
+                Split::Train => &mut (),
+            };
+            let results = inputs.evaluate(&config.problem, policy, episodes, 0, observer)?;
             eprintln!(
                 "{name}: {split} normalised score {:.2}",
                 results.normalized_score_mean

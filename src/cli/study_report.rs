@@ -5,13 +5,16 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use anyhow::Context;
 use data_gen::Dataset;
+use eval::record::{Recording, slug};
 use eval::{
     AblationTable, Curve, EvalResults, LearningCurvePlot, MeanCurve, Method, Report, StudyResults,
 };
 use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
+use super::eval_cmd::rollouts_dir;
 use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
 use super::reproduce::Study;
 use super::train::load_run_config;
@@ -171,6 +174,56 @@ impl<'a> StudyReport<'a> {
         Ok((scores, curves))
     }
 
+    /// The rollout films: each label's first-seed run's recorded unseen-task episode, copied
+    /// to `OUT/rollouts/LABEL.gif`, with its caption. Runs evaluated before the recorder
+    /// existed have none and are left out.
+    fn rollouts(&self) -> anyhow::Result<Vec<(String, PathBuf)>> {
+        let study = self.study;
+        let dir = study.out().join("rollouts");
+        let mut films = Vec::new();
+        for spec in study
+            .specs
+            .iter()
+            .filter(|s| study.preset.seeds.first() == Some(&s.seed))
+        {
+            let run_films = rollouts_dir(&spec.dir);
+            let mut sidecars: Vec<PathBuf> = match std::fs::read_dir(&run_films) {
+                Ok(entries) => entries
+                    .map(|e| e.map(|e| e.path()))
+                    .collect::<Result<_, _>>()
+                    .with_context(|| format!("reading {}", run_films.display()))?,
+                Err(_) => continue,
+            };
+            sidecars.retain(|p| p.extension().is_some_and(|e| e == "json"));
+            sidecars.sort();
+            let Some(sidecar) = sidecars.first() else {
+                continue;
+            };
+            let recording: Recording = eval::io::load_json(sidecar)?;
+            let label = self.label(spec);
+            let source = sidecar.with_extension("gif");
+            let bytes =
+                std::fs::read(&source).with_context(|| format!("reading {}", source.display()))?;
+            let target = dir.join(format!("{}.gif", slug(&label)));
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            eval::io::write_atomic(&target, &bytes)?;
+            let o = recording.outcome;
+            let end = match (o.fault, o.success) {
+                (Some(f), _) => format!(", ended by a physics fault ({f})"),
+                (None, true) => ", success".to_string(),
+                (None, false) => String::new(),
+            };
+            films.push((
+                format!(
+                    "{label}, seed {}: unseen task {}, episode {}, {} steps, return {:.1}{end}",
+                    spec.seed, recording.task, recording.episode, o.length, o.ret
+                ),
+                target,
+            ));
+        }
+        Ok(films)
+    }
+
     /// Writes `OUT/report.md`, `OUT/results.json` and the learning-curve plots.
     pub fn write(&self) -> anyhow::Result<()> {
         let study = self.study;
@@ -208,6 +261,9 @@ impl<'a> StudyReport<'a> {
              seeds)",
             plot.write(&stem)?,
         );
+        for (caption, gif) in self.rollouts()? {
+            report = report.rollout(caption, gif);
+        }
         let preset_json = serde_json::to_value(preset)?;
         for (k, v) in preset_json.as_object().expect("a preset is a struct") {
             report = report.hyperparameter(k.clone(), v.to_string());

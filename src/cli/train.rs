@@ -317,7 +317,13 @@ pub fn train_run(config: &RunConfig, out: &Path) -> anyhow::Result<Checkpoint> {
                 move |iter, model: &DecisionTransformer<f32>, stats: &StateStats| {
                     let policy = Policy::new(model.clone(), stats.clone(), train_cfg.clone());
                     let results = inputs
-                        .evaluate(&problem, policy, episodes, training_eval_seed(iter))
+                        .evaluate(
+                            &problem,
+                            policy,
+                            episodes,
+                            training_eval_seed(iter),
+                            &mut (),
+                        )
                         .map_err(|e| format!("{e:#}"))?;
                     serde_json::to_value(&results).map_err(|e| e.to_string())
                 },

@@ -559,7 +559,7 @@ impl Rollout {
         let (mut obs, mut mocap) = (Vec::new(), Vec::new());
         for a in actions {
             obs.push(head(&env.step(a).expect("valid action").obs));
-            let m = env.scene().mocap_position();
+            let m = env.sawyer().mocap_position();
             mocap.push(vec![f64::from(m.x), f64::from(m.y), f64::from(m.z)]);
         }
         Self { reset, obs, mocap }

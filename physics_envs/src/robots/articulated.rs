@@ -28,6 +28,7 @@ use serde::Deserialize;
 
 use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::robots::soft_limit::SoftLimit;
+use crate::scene::{Part, Scene};
 use crate::{Fault, ProblemError};
 
 /// Simulation settings MJCF does not carry to rapier (`[physics]` in a task file).
@@ -564,6 +565,14 @@ impl Articulation {
                 (name.clone(), rb.mass(), *rb.position())
             })
             .collect()
+    }
+
+    /// The robot's collision geometry (every moving body) and the fixed scenery.
+    pub fn scene(&self) -> Scene {
+        Scene::of_world(&self.world, |body| match body {
+            Some(h) if !self.world.bodies[h].is_fixed() => Part::Robot,
+            _ => Part::Scenery,
+        })
     }
 
     /// World poses of the robot's links, root first.

@@ -390,6 +390,11 @@ impl BuiltFixture {
         self.moving().0
     }
 
+    /// The housing and, if it has one, the link: every body of the fixture.
+    pub fn bodies(&self) -> impl Iterator<Item = RigidBodyHandle> + '_ {
+        std::iter::once(self.housing).chain(self.link.as_ref().map(|l| l.0))
+    }
+
     fn moving(&self) -> &(RigidBodyHandle, LinkSpec) {
         self.link
             .as_ref()

@@ -21,6 +21,7 @@
 use rapier3d::prelude::*;
 use serde::Deserialize;
 
+use crate::scene::{Part, Scene};
 use crate::{Fault, MazeLayout};
 
 /// The point mass's physical parameters (`[point_mass]` in the asset).
@@ -102,6 +103,17 @@ impl PointMaze {
     pub fn qpos(&self) -> [f32; 2] {
         let t = self.world.bodies[self.ball].translation();
         [t.x, t.y]
+    }
+
+    /// The walls and the ball (qpos coordinates, the ball at height 0).
+    pub fn scene(&self) -> Scene {
+        Scene::of_world(&self.world, |body| {
+            if body == Some(self.ball) {
+                Part::Robot
+            } else {
+                Part::Scenery
+            }
+        })
     }
 
     /// Ball velocity.

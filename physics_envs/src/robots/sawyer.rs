@@ -35,6 +35,7 @@ use crate::assets::{SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::robots::fixture::{BuiltFixture, FixtureSpec, ObjectSpec};
 use crate::robots::robot_world::{RobotWorld, is_finite};
 use crate::robots::urdf_fold::{FoldedRobot, LinkFrame, check_joint_links, fold_fixed_links};
+use crate::scene::{Bone, Part, Scene};
 use crate::{Fault, ProblemError};
 
 /// `[physics]` of the scene file.
@@ -803,6 +804,23 @@ struct BodyFrame {
     offset: Pose,
 }
 
+/// The URDF links from the arm's base to the hand, in chain order (the URDF lists them so).
+const ARM_CHAIN: [&str; 10] = [
+    "right_arm_base_link",
+    "right_l0",
+    "right_l1",
+    "right_l2",
+    "right_l3",
+    "right_l4",
+    "right_l5",
+    "right_l6",
+    "right_hand",
+    "hand",
+];
+
+/// Half the thickness the arm is drawn with, m (the Sawyer's links are about 8 cm across).
+const ARM_RADIUS: f32 = 0.04;
+
 /// A built scene: one world with the arm, the mocap, the scenery and the puck.
 pub struct SawyerScene {
     world: PhysicsWorld,
@@ -934,6 +952,30 @@ impl SawyerScene {
 
     fn object_handle(&self) -> RigidBodyHandle {
         self.object.expect("a scene with a free object")
+    }
+
+    /// The arm and gripper, the free object, the fixture and the scenery (table, walls,
+    /// floor), as their colliders are, and the arm from its base to the hand as a bone (its
+    /// links have no collision geometry here).
+    pub fn scene(&self) -> Scene {
+        let arm = self
+            .link_frames()
+            .into_iter()
+            .filter(|(name, _)| ARM_CHAIN.contains(&name.as_str()))
+            .map(|(_, pose)| pose.translation.to_array())
+            .collect();
+        let fixture: Vec<RigidBodyHandle> =
+            self.fixture.iter().flat_map(BuiltFixture::bodies).collect();
+        Scene::of_world(&self.world, |body| match body {
+            Some(h) if Some(h) == self.object => Part::Object,
+            Some(h) if fixture.contains(&h) => Part::Fixture,
+            Some(h) if !self.world.bodies[h].is_fixed() => Part::Robot,
+            _ => Part::Scenery,
+        })
+        .with_bone(Bone {
+            points: arm,
+            radius: ARM_RADIUS,
+        })
     }
 
     /// The fixture of an ML10 scene built by [`SawyerModel::build_fixture`].

@@ -19,11 +19,13 @@ use crate::paper_defaults::PaperDefaults;
 use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
+use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
     EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
 };
 use crate::{
-    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step,
+    Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
+    Split, Step,
 };
 
 /// Observation length.
@@ -65,6 +67,7 @@ pub struct HealthParams {
 #[serde(deny_unknown_fields)]
 struct TaskFile {
     paper: PaperDefaults,
+    camera: Vec<Camera>,
     episode: EpisodeParams,
     physics: PhysicsParams,
     health: HealthParams,
@@ -101,6 +104,7 @@ impl AntDir {
             SIM_REVISION,
             &file.health,
             file.paper.checked(ANT_DIR_TASKS.0, "paper")?,
+            checked_cameras(ANT_DIR_TASKS.0, file.camera)?,
             file.episode,
             file.physics,
             tasks,
@@ -219,6 +223,16 @@ impl Env for AntDirEnv {
             qvel: self.body.sim().qvel(),
             goal: vec![self.theta],
         }
+    }
+
+    /// The ant and a marker 1 m from its torso in the goal direction.
+    fn scene(&self) -> Scene {
+        let sim = self.body.sim();
+        let p = sim.root_position();
+        let [dx, dy] = self.direction;
+        sim.scene()
+            .with_marker([p.x + dx, p.y + dy, p.z], 0.1)
+            .with_caption(format!("direction {:.0}°", self.theta.to_degrees()))
     }
 }
 

@@ -19,11 +19,13 @@ use crate::paper_defaults::PaperDefaults;
 use crate::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
+use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
     EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
 };
 use crate::{
-    Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Split, Step,
+    Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
+    Split, Step,
 };
 
 /// Observation length.
@@ -59,6 +61,7 @@ struct Entry {
 #[serde(deny_unknown_fields)]
 struct TaskFile {
     paper: PaperDefaults,
+    camera: Vec<Camera>,
     episode: EpisodeParams,
     physics: PhysicsParams,
     task: Vec<Entry>,
@@ -93,6 +96,7 @@ impl CheetahVel {
             SIM_REVISION,
             &(),
             file.paper.checked(CHEETAH_VEL_TASKS.0, "paper")?,
+            checked_cameras(CHEETAH_VEL_TASKS.0, file.camera)?,
             file.episode,
             file.physics,
             tasks,
@@ -193,6 +197,15 @@ impl Env for CheetahVelEnv {
             qvel: self.body.sim().qvel(),
             goal: vec![self.goal],
         }
+    }
+
+    fn scene(&self) -> Scene {
+        let sim = self.body.sim();
+        sim.scene().with_caption(format!(
+            "target {:.2} m/s, now {:.2} m/s",
+            self.goal,
+            sim.qvel()[0]
+        ))
     }
 }
 

@@ -14,7 +14,8 @@ use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::{
-    Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split, Task,
+    Camera, Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split,
+    Task,
 };
 
 /// Episode settings (`[episode]` in a locomotion task file).
@@ -97,6 +98,7 @@ impl LocomotionProblem {
         sim_revision: u32,
         extra: &dyn Debug,
         paper: PaperDefaults,
+        cameras: Vec<Camera>,
         episode: EpisodeParams,
         physics: PhysicsParams,
         tasks: Vec<Task>,
@@ -133,6 +135,7 @@ impl LocomotionProblem {
             has_success: false,
             paper,
             physics_revision: revision,
+            cameras,
         };
         Ok(Self {
             spec,

@@ -25,9 +25,10 @@ use crate::revision::physics_revision;
 use crate::assets::{MAZE2D_MEDIUM, MAZE2D_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::point_maze::{PointMassParams, PointMaze};
+use crate::scene::checked_cameras;
 use crate::{
-    Env, EnvError, EnvOptions, EpisodeEnd, MazeLayout, Privileged, Problem, ProblemError,
-    ProblemSpec, RewardVariant, Split, Step, Task,
+    Camera, Env, EnvError, EnvOptions, EpisodeEnd, MazeLayout, Privileged, Problem, ProblemError,
+    ProblemSpec, RewardVariant, Scene, Split, Step, Task,
 };
 
 /// Observation length.
@@ -81,6 +82,7 @@ struct TaskEntry {
 #[serde(deny_unknown_fields)]
 struct TaskFile {
     paper: PaperDefaults,
+    camera: Vec<Camera>,
     task: Vec<TaskEntry>,
 }
 
@@ -157,6 +159,7 @@ impl Maze2d {
             has_success: true,
             paper: file.paper.checked(MAZE2D_TASKS.0, "paper")?,
             physics_revision: revision,
+            cameras: checked_cameras(MAZE2D_TASKS.0, file.camera)?,
         };
         Ok(Self {
             spec,
@@ -285,5 +288,14 @@ impl Env for MazeGoalEnv {
             qvel: v.to_vec(),
             goal: self.goal.to_vec(),
         }
+    }
+
+    /// The walls, the ball and the goal cell's centre (marked the size of the ball).
+    fn scene(&self) -> Scene {
+        let [x, y] = self.goal;
+        self.sim
+            .scene()
+            .with_marker([x, y, 0.0], 0.1)
+            .with_caption(format!("goal ({x:.1}, {y:.1})"))
     }
 }

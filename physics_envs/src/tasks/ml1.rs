@@ -29,13 +29,14 @@ use crate::assets::{ML1_TASKS, SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::env::validate_action;
 use crate::revision::physics_revision;
 use crate::robots::sawyer::{SawyerModel, SawyerScene, SceneParams};
+use crate::scene::checked_cameras;
 use crate::tasks::metaworld_reward::{
     CagingInput, gripper_caging, hamacher_product, pick_place_caging, tolerance,
 };
 use crate::tasks::ml10::MetaTask;
 use crate::{
-    Env, EnvError, EnvOptions, EpisodeEnd, Privileged, Problem, ProblemError, ProblemSpec,
-    RewardVariant, Split, Step, Task,
+    Camera, Env, EnvError, EnvOptions, EpisodeEnd, Privileged, Problem, ProblemError, ProblemSpec,
+    RewardVariant, Scene, Split, Step, Task,
 };
 
 /// Observation length.
@@ -194,6 +195,7 @@ struct TaskFile {
     paper: BTreeMap<String, PaperDefaults>,
     ranges: Ranges,
     episode: EpisodeSection,
+    camera: Vec<Camera>,
     task: Vec<TaskEntry>,
 }
 
@@ -359,6 +361,7 @@ impl Ml1 {
                 SAWYER_URDF.1,
                 &(scene, max_path_length),
             ),
+            cameras: checked_cameras(ML1_TASKS.0, file.camera)?,
         };
         Ok(Self {
             kind,
@@ -468,6 +471,17 @@ pub(crate) fn arm_qpos(scene: &SawyerScene) -> Vec<f32> {
 
 /// The privileged state of a scene with a free object: arm, fingers, the object's position
 /// and quaternion (w, x, y, z); its velocity; the goal.
+/// A Sawyer task's look: its scene with the goal marked (Meta-World's goal site, a 2 cm
+/// sphere), empty before the first reset.
+pub(crate) fn sawyer_look(scene: Option<&SawyerScene>, goal: Vector) -> Scene {
+    scene.map_or_else(Scene::default, |s| {
+        let g = goal.to_array();
+        s.scene()
+            .with_marker(g, 0.02)
+            .with_caption(format!("goal ({:.2}, {:.2}, {:.2}) m", g[0], g[1], g[2]))
+    })
+}
+
 pub(crate) fn object_privileged(scene: &SawyerScene, goal: Vector) -> Privileged {
     let mut qpos = arm_qpos(scene);
     let pose = scene.object_pose();
@@ -518,7 +532,7 @@ impl Ml1Env {
     }
 
     /// The running scene (after `reset`).
-    pub fn scene(&self) -> &SawyerScene {
+    pub fn sawyer(&self) -> &SawyerScene {
         self.scene.as_ref().expect("reset before reading the scene")
     }
 
@@ -550,12 +564,12 @@ impl SawyerTask for Ml1Env {
     }
 
     fn observe(&mut self) -> Vec<f32> {
-        observation(Self::current_frame(self.scene()), &mut self.frame)
+        observation(Self::current_frame(self.sawyer()), &mut self.frame)
     }
 
     /// The v2 reward and success of the state the scene is in after action `action`.
     fn evaluate(&self, action: &[f32]) -> Outcome {
-        let scene = self.scene();
+        let scene = self.sawyer();
         let tcp_init = self.tcp_init.expect("reset before evaluating");
         // Meta-World's `init_left_pad` / `init_right_pad` are views of MuJoCo's live body
         // positions, so its pick-place reward reads the current pads as the "initial" ones
@@ -602,7 +616,11 @@ impl Env for Ml1Env {
     }
 
     fn privileged(&self) -> Privileged {
-        object_privileged(self.scene(), self.target)
+        object_privileged(self.sawyer(), self.target)
+    }
+
+    fn scene(&self) -> Scene {
+        sawyer_look(self.scene.as_ref(), self.target)
     }
 }
 

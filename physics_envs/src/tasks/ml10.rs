@@ -23,11 +23,12 @@ use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::fixture::{SceneParts, load_fixtures};
 use crate::robots::sawyer::{ContactSpring, SawyerModel, SceneParams};
+use crate::scene::checked_cameras;
 use crate::tasks::ml1::{Ml1Env, Ml1Kind, RANGE_SLACK, task_draws};
 use crate::tasks::ml10_fixture::{FixtureEnv, FixtureKind};
 use crate::tasks::ml10_object::{ObjectEnv, ObjectKind};
 use crate::{
-    EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split, Task,
+    Camera, EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split, Task,
 };
 
 /// Tasks per meta-task.
@@ -173,6 +174,7 @@ struct EpisodeSection {
 struct TaskFile {
     paper: PaperDefaults,
     episode: EpisodeSection,
+    camera: Vec<Camera>,
     meta_task: Vec<MetaTaskEntry>,
 }
 
@@ -356,6 +358,7 @@ impl Ml10 {
                 SAWYER_URDF.1,
                 &(SAWYER_SCENE.1, &settings, &parts),
             ),
+            cameras: checked_cameras(ML10_TASKS.0, file.camera)?,
         };
         Ok(Self {
             spec,

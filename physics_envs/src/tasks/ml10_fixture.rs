@@ -24,9 +24,10 @@ use crate::robots::fixture::FixtureSpec;
 use crate::robots::sawyer::{SawyerModel, SawyerScene};
 use crate::tasks::metaworld_reward::{hamacher_product, tolerance, tolerance_gaussian};
 use crate::tasks::ml1::{
-    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, arm_qpos, frame, observation, sawyer_step,
+    ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, arm_qpos, frame, observation, sawyer_look,
+    sawyer_step,
 };
-use crate::{Env, EnvError, Privileged, Step};
+use crate::{Env, EnvError, Privileged, Scene, Step};
 
 /// A meta-task played on a fixture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -242,7 +243,7 @@ impl FixtureEnv {
     }
 
     /// The running scene (after `reset`).
-    pub fn scene(&self) -> &SawyerScene {
+    pub fn sawyer(&self) -> &SawyerScene {
         self.scene.as_ref().expect("reset before reading the scene")
     }
 
@@ -257,11 +258,11 @@ impl SawyerTask for FixtureEnv {
     }
 
     fn observe(&mut self) -> Vec<f32> {
-        observation(self.current_frame(self.scene()), &mut self.frame)
+        observation(self.current_frame(self.sawyer()), &mut self.frame)
     }
 
     fn evaluate(&self, action: &[f32]) -> Outcome {
-        let scene = self.scene();
+        let scene = self.sawyer();
         let (obj_init, tcp_init, press_depth) = self.init.expect("reset before stepping");
         self.kind.evaluate(&FixtureState {
             obj: self.kind.object(scene),
@@ -307,7 +308,7 @@ impl Env for FixtureEnv {
     }
 
     fn privileged(&self) -> Privileged {
-        let scene = self.scene();
+        let scene = self.sawyer();
         let mut qpos = arm_qpos(scene);
         qpos.push(scene.fixture_q());
         Privileged {
@@ -315,5 +316,9 @@ impl Env for FixtureEnv {
             qvel: vec![scene.fixture_qdot()],
             goal: self.target.to_array().to_vec(),
         }
+    }
+
+    fn scene(&self) -> Scene {
+        sawyer_look(self.scene.as_ref(), self.target)
     }
 }

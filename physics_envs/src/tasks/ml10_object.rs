@@ -30,9 +30,9 @@ use crate::tasks::metaworld_reward::{
 };
 use crate::tasks::ml1::{
     ACT_DIM, FRAME, OBS_DIM, Outcome, SawyerTask, frame, object_privileged, observation,
-    sawyer_step,
+    sawyer_look, sawyer_step,
 };
-use crate::{Env, EnvError, Privileged, Step};
+use crate::{Env, EnvError, Privileged, Scene, Step};
 
 /// Where v2.0.0's basketball reset leaves the ball (its XML position).
 const BALL_XML_POSITION: [f32; 3] = [0.0, 0.6, 0.03];
@@ -237,7 +237,7 @@ impl ObjectEnv {
     }
 
     /// The running scene (after `reset`).
-    pub fn scene(&self) -> &SawyerScene {
+    pub fn sawyer(&self) -> &SawyerScene {
         self.scene.as_ref().expect("reset before reading the scene")
     }
 
@@ -258,11 +258,11 @@ impl SawyerTask for ObjectEnv {
     }
 
     fn observe(&mut self) -> Vec<f32> {
-        observation(self.current_frame(self.scene()), &mut self.frame)
+        observation(self.current_frame(self.sawyer()), &mut self.frame)
     }
 
     fn evaluate(&self, action: &[f32]) -> Outcome {
-        let scene = self.scene();
+        let scene = self.sawyer();
         // Live pad views: the "initial" pads are the current ones (as for pick-place).
         let [right, left] = scene.pad_positions();
         let (point, _) = self.kind.observed(scene, &self.object);
@@ -334,6 +334,10 @@ impl Env for ObjectEnv {
     }
 
     fn privileged(&self) -> Privileged {
-        object_privileged(self.scene(), self.target)
+        object_privileged(self.sawyer(), self.target)
+    }
+
+    fn scene(&self) -> Scene {
+        sawyer_look(self.scene.as_ref(), self.target)
     }
 }

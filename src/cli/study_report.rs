@@ -334,6 +334,14 @@ impl<'a> StudyReport<'a> {
         for (k, v) in versions() {
             report = report.version(k, v);
         }
+        // the builds that trained the runs: the report may be written again by a later one
+        let mut trained: Vec<&str> = configs
+            .iter()
+            .map(|c| c.build_commit.as_deref().unwrap_or("unrecorded"))
+            .collect();
+        trained.sort_unstable();
+        trained.dedup();
+        report = report.version("git commit (runs trained by)", trained.join(", "));
         let files = report.write(out)?;
         println!(
             "wrote {} and {}",

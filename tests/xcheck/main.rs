@@ -17,8 +17,8 @@ use std::fmt::Write as _;
 
 use data_gen::{GenConfig, Quality, generate};
 use model::{
-    AdamW, Batch, Checkpoint, DecisionTransformer, Mode, ModelConfig, ParamIndex, PromptKind,
-    Scalar, StateStats, TrainConfig, Workspace, synthetic_batch,
+    AdamW, Batch, Checkpoint, Context, DecisionTransformer, Mode, ModelConfig, ParamIndex, Policy,
+    PromptBatch, PromptKind, Scalar, StateStats, TrainConfig, Workspace, synthetic_batch,
 };
 use physics_envs::tasks::ml1::{Ml1, Ml1Kind};
 use physics_envs::tasks::ml10::Ml10;
@@ -654,6 +654,155 @@ fn check_dt_parity(report: &mut Report) {
     }
 }
 
+/// Check 7: `python/mpdt_torch.py` loads a checkpoint with the `safetensors` package and acts as
+/// `model::Policy::act` does, in float32 and float64: three prompt kinds (paper-size model,
+/// S 20, A 6), contexts of 3, 20 and 27 steps (left-padded, complete, cut to K = 20), raw
+/// observations normalised by non-trivial statistics, returns-to-go divided by an RTG scale of 7,
+/// one context's timesteps running past `max_ep_len` (clipped), a trajectory prompt with a
+/// padded step.
+fn check_torch_actions(report: &mut Report) {
+    let dir = python::cache_dir().join("act");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (s, a) = (20, 6);
+    for kind in [
+        PromptKind::Dt,
+        PromptKind::TaskLearnedDt { tokens: 5 },
+        PromptKind::TrajectoryDt {
+            episodes: 1,
+            steps: 5,
+        },
+    ] {
+        let name = kind.method().to_string();
+        let cfg = ModelConfig::new(s, a, 1).prompt(kind);
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).unwrap();
+        let stats = StateStats {
+            mean: (0..s).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            std: (0..s).map(|_| rng.random_range(0.5..2.0)).collect(),
+        };
+        let mut train_config = TrainConfig::new(cfg.clone());
+        train_config.rtg_scale = 7.0;
+        let checkpoint = dir.join(format!("{name}.safetensors"));
+        Checkpoint {
+            optimizer: AdamW::new(model.params.len()),
+            stats: stats.clone(),
+            train_config: train_config.clone(),
+            iteration: 0,
+            step: 0,
+            model: model.clone(),
+        }
+        .save(&checkpoint)
+        .unwrap();
+        struct Raw {
+            states: Vec<f32>,
+            actions: Vec<f32>,
+            rtg: Vec<f32>,
+            timesteps: Vec<usize>,
+            task: Vec<f32>,
+            prompt: PromptBatch<f32>,
+        }
+        let raws: Vec<Raw> = [3usize, 20, 27]
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                let start = if i == 2 { cfg.max_ep_len - 10 } else { i * 5 };
+                let p = 5;
+                let mut prompt_mask = vec![1.0; p];
+                prompt_mask[0] = 0.0;
+                Raw {
+                    states: (0..n * s).map(|_| rng.random_range(-3.0..3.0)).collect(),
+                    actions: (0..n * a).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                    rtg: (0..n).map(|_| rng.random_range(0.0..50.0)).collect(),
+                    timesteps: (start..start + n).collect(),
+                    task: vec![rng.random_range(-1.0..1.0)],
+                    prompt: PromptBatch {
+                        steps: p,
+                        states: (0..p * s).map(|_| rng.random_range(-2.0..2.0)).collect(),
+                        actions: (0..p * a).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                        rtg: (0..p).map(|_| rng.random_range(0.0..5.0)).collect(),
+                        timesteps: (0..p).collect(),
+                        mask: prompt_mask,
+                    },
+                }
+            })
+            .collect();
+        let contexts: Vec<Context<'_>> = raws
+            .iter()
+            .map(|r| Context {
+                states: &r.states,
+                actions: &r.actions,
+                rtg: &r.rtg,
+                timesteps: &r.timesteps,
+                task: &r.task,
+                prompt: Some(&r.prompt),
+            })
+            .collect();
+        let ours = Policy::new(model, stats, train_config)
+            .act(&contexts)
+            .unwrap();
+        let as_json: Vec<Value> = raws
+            .iter()
+            .map(|r| {
+                json!({"states": r.states, "actions": r.actions, "rtg": r.rtg,
+                       "timesteps": r.timesteps, "task": r.task,
+                       "prompt": {"states": r.prompt.states, "actions": r.prompt.actions,
+                                  "rtg": r.prompt.rtg, "timesteps": r.prompt.timesteps,
+                                  "mask": r.prompt.mask}})
+            })
+            .collect();
+        let file = dir.join(format!("{name}-contexts.json"));
+        std::fs::write(&file, Value::from(as_json).to_string()).unwrap();
+        let answer = python::torch_job(
+            &format!("act-{name}"),
+            &json!({"checkpoint": checkpoint, "act": file}),
+        );
+        for precision in ["f32", "f64"] {
+            let theirs: Vec<f64> = answer[precision]
+                .as_array()
+                .expect("one action list per context")
+                .iter()
+                .flat_map(floats)
+                .collect();
+            assert_eq!(theirs.len(), ours.len(), "{name}: actions per context");
+            let worst = ours
+                .iter()
+                .zip(&theirs)
+                .map(|(&x, &y)| (f64::from(x) - y).abs())
+                .fold(0.0, f64::max);
+            report.within(
+                "7 PyTorch actions",
+                format!(
+                    "{name}: max |a_mpdt − a_torch| over {} contexts × {a} (mpdt f32, mpdt_torch {precision})",
+                    raws.len()
+                ),
+                worst,
+                0.0,
+                1e-5,
+            );
+        }
+    }
+}
+
+/// Fails with every row of `report` that is out of tolerance.
+fn assert_passed(report: &Report) {
+    let failed: Vec<String> = report
+        .rows
+        .iter()
+        .filter(|r| r.pass == Some(false))
+        .map(|r| {
+            format!(
+                "{}: {} (mpdt {}, reference {}, {})",
+                r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance
+            )
+        })
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "out of tolerance:\n{}",
+        failed.join("\n")
+    );
+}
+
 fn main_checks() -> Report {
     let mut report = Report::default();
     let cheetah = CheetahVel::load().unwrap();
@@ -709,6 +858,7 @@ fn main_checks() -> Report {
     ml10::check_experts(&mut report, &ml10);
     check_datasets(&mut report);
     check_dt_parity(&mut report);
+    check_torch_actions(&mut report);
     report
 }
 
@@ -720,20 +870,15 @@ fn xcheck_report() {
     let path = dir.join("report.md");
     std::fs::write(&path, report.markdown()).unwrap();
     eprintln!("wrote {}", path.display());
-    let failed: Vec<String> = report
-        .rows
-        .iter()
-        .filter(|r| r.pass == Some(false))
-        .map(|r| {
-            format!(
-                "{}: {} (mpdt {}, reference {}, {})",
-                r.check, r.quantity, r.mpdt, r.mujoco, r.tolerance
-            )
-        })
-        .collect();
-    assert!(
-        failed.is_empty(),
-        "out of tolerance:\n{}",
-        failed.join("\n")
-    );
+    assert_passed(&report);
+}
+
+/// Check 7 alone (python/mpdt_torch.py against mpdt's policy), for a quick run:
+/// `cargo test --features xcheck --test xcheck torch_policy`.
+#[test]
+fn torch_policy_acts_as_mpdt() {
+    let mut report = Report::default();
+    check_torch_actions(&mut report);
+    eprintln!("{}", report.markdown());
+    assert_passed(&report);
 }

@@ -9,7 +9,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 venv=${MPDT_PY_VENV:-$root/python/.venv}
 [[ -x "$venv/bin/python" ]] || python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-    "maturin>=1.16,<2" "gymnasium>=1.0" numpy pytest
+    "maturin>=1.16,<2" "gymnasium>=1.0" numpy pytest "minari[hdf5]" pillow
 cd "$root/python"
 VIRTUAL_ENV=$venv PATH="$venv/bin:$PATH" CARGO_TARGET_DIR="$root/python/target" \
     "$venv/bin/maturin" develop --release --quiet

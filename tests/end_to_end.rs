@@ -298,6 +298,15 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
             .join(format!("docs/standard-{problem}-curves.png"));
         assert!(png.exists() && text.contains(&format!("standard-{problem}-curves.png")));
     }
+    // each study's films, copied beside the merged report and embedded
+    for method in ["Task-Learned-DT", "Task-DT", "Trajectory-DT"] {
+        let gif = format!("standard-maze2d-rollouts/{method}.gif");
+        assert!(root.path().join("docs").join(&gif).exists(), "{gif}");
+        assert!(
+            text.contains(&format!("]({gif})")),
+            "{gif} embedded:\n{text}"
+        );
+    }
     // a problem twice is refused, naming the directory
     let twice = report(&[&maze, &maze]);
     let err = String::from_utf8_lossy(&twice.stderr);

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use eval::{PlotFiles, Report, StudyResults};
+use eval::record::slug;
+use eval::{Method, PlotFiles, Report, StudyResults};
 
 use super::study_report::{StudyInfo, versions};
 
@@ -57,6 +58,24 @@ fn copy(src: &Path, dst: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The films a study's report embeds (`DIR/rollouts/METHOD.gif`, written by `mpdt reproduce`),
+/// as (method name, GIF) in the study's method order; none for a study recorded before them or
+/// for an ablation, whose films are named by their runs' labels.
+fn study_films(dir: &Path, info: &StudyInfo) -> anyhow::Result<Vec<(String, PathBuf)>> {
+    let mut films = Vec::new();
+    for id in &info.methods {
+        let method: Method = id
+            .parse()
+            .with_context(|| format!("{}: method '{id}'", StudyInfo::path(dir).display()))?;
+        let name = method.display_name();
+        let gif = dir.join("rollouts").join(format!("{}.gif", slug(name)));
+        if gif.exists() {
+            films.push((name.to_string(), gif));
+        }
+    }
+    Ok(films)
+}
+
 /// `mpdt report`.
 pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
     let out_dir = args
@@ -100,6 +119,15 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             copy(&dir.join(format!("{}.{ext}", info.curves)), dst)?;
         }
         let name = &problem.name;
+        for (method, gif) in study_films(dir, &info)? {
+            let dst = out_dir
+                .join(format!("{stem}-{}-rollouts", info.problem))
+                .join(gif.file_name().expect("a GIF file"));
+            std::fs::create_dir_all(dst.parent().expect("inside the rollouts folder"))
+                .with_context(|| format!("creating {}", dst.display()))?;
+            copy(&gif, &dst)?;
+            report = report.rollout(format!("{name}, {method}"), dst);
+        }
         let seeds: Vec<String> = info.seeds.iter().map(u64::to_string).collect();
         let seeds = seeds.join(", ");
         report = report

@@ -2,6 +2,9 @@
 loop in Rust, one environment, for every problem (or those named):
 
     python python/bench_random.py [--steps 5000] [PROBLEM...]
+
+Two Python loops: actions from `env.action_space.sample()` (Gymnasium's sampler, which alone
+costs tens of microseconds a call) and from one numpy generator call per step.
 """
 
 import argparse
@@ -14,13 +17,20 @@ import mpdt
 from mpdt import _mpdt
 
 
-def python_steps_per_second(problem, steps, seed=0):
+def python_steps_per_second(problem, steps, sampler, seed=0):
     env = mpdt.make(problem, task=0)
     env.action_space.seed(seed)
+    rng = np.random.default_rng(seed)
+    shape = env.action_space.shape
+    if sampler == "gymnasium":
+        draw = env.action_space.sample
+    else:
+        def draw():
+            return rng.uniform(-1.0, 1.0, shape).astype(np.float32)
     env.reset(seed=seed)
     start = time.perf_counter()
     for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        _, _, terminated, truncated, _ = env.step(draw())
         if terminated or truncated:
             env.reset()
     return steps / (time.perf_counter() - start)
@@ -33,9 +43,13 @@ def main():
     args = parser.parse_args()
     for p in args.problems:
         rust = _mpdt.rust_random_steps_per_second(p, 0, args.steps, 0)
-        py = python_steps_per_second(p, args.steps)
+        gym_sampled = python_steps_per_second(p, args.steps, "gymnasium")
+        numpy_drawn = python_steps_per_second(p, args.steps, "numpy")
         print(json.dumps({"problem": p, "steps": args.steps, "rust_steps_per_s": round(rust),
-                          "gymnasium_steps_per_s": round(py), "ratio": round(py / rust, 3)}))
+                          "python_gymnasium_sample_steps_per_s": round(gym_sampled),
+                          "python_numpy_draw_steps_per_s": round(numpy_drawn),
+                          "ratio_gymnasium_sample": round(gym_sampled / rust, 3),
+                          "ratio_numpy_draw": round(numpy_drawn / rust, 3)}))
 
 
 if __name__ == "__main__":

@@ -177,10 +177,13 @@ impl Recorder {
             FRAME_DELAY_CS
         };
         let take = self.open.get_mut(&key).expect("an open take");
-        let written = take.encoder.write_frame(&frame);
-        written.map_err(|e| self.fail(key.0, key.1, e.to_string()))?;
-        self.open.get_mut(&key).expect("an open take").frames += 1;
-        Ok(())
+        match take.encoder.write_frame(&frame) {
+            Ok(()) => {
+                take.frames += 1;
+                Ok(())
+            }
+            Err(e) => Err(self.fail(key.0, key.1, e.to_string())),
+        }
     }
 
     /// Opens a take at the episode's reset.

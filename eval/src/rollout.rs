@@ -137,6 +137,36 @@ impl RolloutObserver for () {
     }
 }
 
+/// An observer that may be absent: `None` watches nothing.
+impl<R: RolloutObserver> RolloutObserver for Option<R> {
+    fn watches(&self, task: usize, episode: usize) -> bool {
+        self.as_ref().is_some_and(|r| r.watches(task, episode))
+    }
+
+    fn observe(
+        &mut self,
+        task: usize,
+        episode: usize,
+        t: usize,
+        env: &dyn Env,
+        step: Option<&Step>,
+    ) {
+        if let Some(r) = self {
+            r.observe(task, episode, t, env, step);
+        }
+    }
+
+    fn finish(
+        &mut self,
+        task: usize,
+        episode: usize,
+        outcome: &EpisodeOutcome,
+    ) -> Result<(), EvalError> {
+        self.as_mut()
+            .map_or(Ok(()), |r| r.finish(task, episode, outcome))
+    }
+}
+
 /// The engine's record of one episode: its full history and running totals.
 struct Episode {
     task: usize,

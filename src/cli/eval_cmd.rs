@@ -289,11 +289,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let observer: &mut dyn RolloutObserver = match &mut recorder {
-        Some(r) => r,
-        None => &mut (),
-    };
-    let results = inputs.evaluate(&config.problem, policy, args.episodes, args.seed, observer)?;
+    let results = inputs.evaluate(
+        &config.problem,
+        policy,
+        args.episodes,
+        args.seed,
+        &mut recorder,
+    )?;
     save_results(&args.run, &results)?;
     for r in recorder.iter().flat_map(Recorder::recordings) {
         eprintln!(

@@ -12,7 +12,7 @@ use data_gen::{
     Dataset, GenConfig, Quality, SacGenConfig, generate, generate_sac, learns_with_sac,
 };
 use eval::record::{RecordChoice, Recorder};
-use eval::{EvalResults, Method, RolloutObserver};
+use eval::{EvalResults, Method};
 use model::Policy;
 use physics_envs::{RewardVariant, Split};
 
@@ -427,19 +427,24 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
             let policy = Policy::load(&spec.dir.join("checkpoint.safetensors"))?;
             let inputs = EvalInputs::load(dataset, refs, split, trajectory)?;
             // the film of the report: the first unseen task's first scored episode
-            let choice = RecordChoice {
-                episodes: 1,
-                tasks: Some(inputs.task_indices().into_iter().take(1).collect()),
+            let mut recorder = match split {
+                Split::Test => {
+                    let choice = RecordChoice {
+                        episodes: 1,
+                        tasks: Some(inputs.task_indices().into_iter().take(1).collect()),
+                    };
+                    let problem = physics_envs::problem(&config.problem)?;
+                    let label = spec.method.display_name();
+                    Some(Recorder::new(
+                        problem.spec(),
+                        label,
+                        &rollouts_dir(&spec.dir),
+                        choice,
+                    ))
+                }
+                Split::Train => None,
             };
-            let label = spec.method.display_name();
-            let problem = physics_envs::problem(&config.problem)?;
-            let dir = rollouts_dir(&spec.dir);
-            let mut recorder = Recorder::new(problem.spec(), label, &dir, choice);
-            let observer: &mut dyn RolloutObserver = match split {
-                Split::Test => &mut recorder,
-                Split::Train => &mut (),
-            };
-            let results = inputs.evaluate(&config.problem, policy, episodes, 0, observer)?;
+            let results = inputs.evaluate(&config.problem, policy, episodes, 0, &mut recorder)?;
             eprintln!(
                 "{name}: {split} normalised score {:.2}",
                 results.normalized_score_mean

@@ -34,29 +34,7 @@ import torch.nn.functional as F
 # the model is the documented module python/mpdt_torch.py
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
 import mpdt_torch  # noqa: E402
-from mpdt_torch import DecisionTransformer  # noqa: E402
-
-DTYPES = {"F32": "<f4", "F64": "<f8"}  # safetensors dtype tags of mpdt's weights and gradients
-
-
-def read_safetensors(path):
-    """The tensors (numpy arrays by name) and the metadata of a safetensors file.
-
-    The format: an 8-byte little-endian header length, a JSON header mapping each name to its
-    dtype, shape and byte range in the data that follows, and an optional `__metadata__` map.
-    """
-    with open(path, "rb") as f:
-        n = int.from_bytes(f.read(8), "little")
-        header = json.loads(f.read(n))
-        data = f.read()
-    meta = header.pop("__metadata__", {})
-    tensors = {}
-    for name, info in header.items():
-        start, end = info["data_offsets"]
-        dtype = DTYPES[info["dtype"]]
-        tensors[name] = np.frombuffer(data[start:end], dtype=dtype).reshape(info["shape"])
-    return tensors, meta
-
+from safetensors.numpy import load_file  # noqa: E402
 
 def load_batch(path, cfg):
     """The JSON batch as float64 / int64 tensors shaped [B, steps, ...]."""
@@ -96,15 +74,8 @@ def main(job_path, out_path):
         with open(out_path, "w") as f:
             json.dump(act(job), f)
         return
-    weights, meta = read_safetensors(job["checkpoint"])
-    cfg = json.loads(meta["model_config"])
-    model = DecisionTransformer(cfg).double()
-    rename = model.state_dict_names()
-    model.load_state_dict(
-        {ours: torch.from_numpy(weights[theirs].astype(np.float64))
-         for ours, theirs in rename.items()},
-        strict=True)
-    model.eval()
+    model = mpdt_torch.load(job["checkpoint"], torch.float64).model
+    cfg, rename = model.cfg, model.state_dict_names()
     batch = load_batch(job["batch"], cfg)
     pred = model(batch)
     valid = batch["mask"].reshape(-1) > 0
@@ -114,7 +85,7 @@ def main(job_path, out_path):
     ours = {rename[n]: p.grad.numpy() for n, p in model.named_parameters()}
     grads = {}
     for label, path in job["grads"].items():
-        theirs, _ = read_safetensors(path)
+        theirs = load_file(path)
         assert theirs.keys() == ours.keys(), sorted(set(theirs) ^ set(ours))
         grads[label] = {n: [float(np.linalg.norm(theirs[n].astype(np.float64) - g)),
                             float(np.linalg.norm(g))] for n, g in ours.items()}

@@ -3,8 +3,9 @@ loop in Rust, one environment, for every problem (or those named):
 
     python python/bench_random.py [--steps 5000] [PROBLEM...]
 
-Two Python loops: actions from `env.action_space.sample()` (Gymnasium's sampler, which alone
-costs tens of microseconds a call) and from one numpy generator call per step.
+Two Python loops: actions from `env.action_space.sample()` (Gymnasium's sampler; its own cost
+per call is reported too) and from one numpy generator call per step; and the vectorised env
+(16 envs, fixed random actions) in env-steps per second.
 """
 
 import argparse
@@ -36,6 +37,26 @@ def python_steps_per_second(problem, steps, sampler, seed=0):
     return steps / (time.perf_counter() - start)
 
 
+def sample_microseconds(problem, calls):
+    space = mpdt.make(problem, task=0).action_space
+    space.seed(0)
+    start = time.perf_counter()
+    for _ in range(calls):
+        space.sample()
+    return (time.perf_counter() - start) / calls * 1e6
+
+
+def vec_env_steps_per_second(problem, steps, n=16):
+    vec = mpdt.make_vec(problem, range(n))
+    vec.reset(seed=0)
+    shape = (n,) + vec.single_action_space.shape
+    actions = np.random.default_rng(0).uniform(-1, 1, shape).astype(np.float32)
+    start = time.perf_counter()
+    for _ in range(steps):
+        vec.step(actions)
+    return n * steps / (time.perf_counter() - start)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("problems", nargs="*", default=mpdt.problem_ids())
@@ -49,7 +70,10 @@ def main():
                           "python_gymnasium_sample_steps_per_s": round(gym_sampled),
                           "python_numpy_draw_steps_per_s": round(numpy_drawn),
                           "ratio_gymnasium_sample": round(gym_sampled / rust, 3),
-                          "ratio_numpy_draw": round(numpy_drawn / rust, 3)}))
+                          "ratio_numpy_draw": round(numpy_drawn / rust, 3),
+                          "gymnasium_sample_us": round(sample_microseconds(p, args.steps), 1),
+                          "vec16_env_steps_per_s": round(vec_env_steps_per_second(
+                              p, max(args.steps // 16, 1)))}))
 
 
 if __name__ == "__main__":

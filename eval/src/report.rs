@@ -116,7 +116,7 @@ fn unseen_details(out: &mut String, p: &ProblemScores) {
         p.name
     )
     .expect("writing to a String");
-    for m in Method::ALL.iter().filter(|m| p.unseen.contains_key(m)) {
+    for m in Method::all().iter().filter(|m| p.unseen.contains_key(m)) {
         let paper = paper_score(&p.id, Split::Test, *m).map_or_else(|| "–".into(), |s| s.cell());
         writeln!(
             out,

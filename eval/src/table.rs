@@ -88,20 +88,29 @@ impl ScoreTable {
     pub fn methods(corner: impl Into<String>) -> Self {
         Self::new(
             corner,
-            Method::ALL.map(|m| m.display_name().to_string()).to_vec(),
+            Method::all()
+                .into_iter()
+                .map(|m| m.display_name().to_string())
+                .collect(),
         )
     }
 
     /// Appends a row of a methods table from method → per-seed scores.
     pub fn method_row(self, label: impl Into<String>, scores: &BTreeMap<Method, Vec<f32>>) -> Self {
-        let cells = Method::ALL.map(|m| scores.get(&m).map_or(&[][..], Vec::as_slice));
+        let cells: Vec<&[f32]> = Method::all()
+            .into_iter()
+            .map(|m| scores.get(&m).map_or(&[][..], Vec::as_slice))
+            .collect();
         self.row(label, &cells)
     }
 
     /// Appends the paper's row of a methods table for `problem`'s `split` tasks ("–" where
     /// the paper has no number); nothing if the paper has none at all.
     pub fn paper_row(self, label: impl Into<String>, problem: &str, split: Split) -> Self {
-        let cells = Method::ALL.map(|m| paper_score(problem, split, m)).to_vec();
+        let cells = Method::all()
+            .into_iter()
+            .map(|m| paper_score(problem, split, m))
+            .collect();
         self.published_row(label, cells)
     }
 

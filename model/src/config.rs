@@ -2,6 +2,7 @@
 
 use crate::Method;
 use crate::error::{ModelError, Result};
+use crate::prompt_layout::LayoutId;
 use serde::{Deserialize, Serialize};
 
 /// Which prompt is prepended to the trajectory tokens; all variants share the same trunk.
@@ -29,6 +30,13 @@ pub enum PromptKind {
         episodes: usize,
         /// Steps per prompt episode (prompt-dt `prompt_length`, 5).
         steps: usize,
+    },
+    /// A registered [`crate::PromptLayout`]: its token list of c and learned tokens.
+    Layout {
+        /// The layout.
+        layout: LayoutId,
+        /// Learned tokens per type `n`.
+        tokens: usize,
     },
 }
 
@@ -58,6 +66,21 @@ impl PromptKind {
         Ok(Self::PureLearnedDt { tokens: len / 3 })
     }
 
+    /// A registered layout from `--prompt-len L = 3n`; `L` must be a multiple of 3.
+    pub fn layout_from_len(layout: LayoutId, len: usize) -> Result<Self> {
+        if !len.is_multiple_of(3) {
+            return Err(ModelError::InvalidConfig {
+                field: "prompt_len",
+                value: len.to_string(),
+                reason: "must be a multiple of 3 (n tokens per R/s/a type)",
+            });
+        }
+        Ok(Self::Layout {
+            layout,
+            tokens: len / 3,
+        })
+    }
+
     /// The method this prompt kind is (a learned prompt of length 0 is Task-DT).
     pub fn method(&self) -> Method {
         match self {
@@ -66,6 +89,7 @@ impl PromptKind {
             Self::TaskLearnedDt { .. } => Method::TaskLearnedDt,
             Self::PureLearnedDt { .. } => Method::PureLearnedDt,
             Self::TrajectoryDt { .. } => Method::TrajectoryDt,
+            Self::Layout { layout, .. } => Method::Layout(*layout),
         }
     }
 
@@ -73,7 +97,9 @@ impl PromptKind {
     pub fn prompt_len(&self) -> usize {
         match *self {
             Self::Dt | Self::TaskDt => 0,
-            Self::TaskLearnedDt { tokens } | Self::PureLearnedDt { tokens } => 3 * tokens,
+            Self::TaskLearnedDt { tokens }
+            | Self::PureLearnedDt { tokens }
+            | Self::Layout { tokens, .. } => 3 * tokens,
             Self::TrajectoryDt { episodes, steps } => 3 * episodes * steps,
         }
     }
@@ -86,6 +112,7 @@ impl PromptKind {
             Self::TaskLearnedDt { tokens } => 3 * (1 + tokens),
             Self::PureLearnedDt { tokens } => 3 * tokens,
             Self::TrajectoryDt { episodes, steps } => 3 * episodes * steps,
+            Self::Layout { .. } => crate::prompt_tokens(self).len(),
         }
     }
 
@@ -99,13 +126,19 @@ impl PromptKind {
 
     /// Whether the task parameter `c` is an input.
     pub fn uses_task_param(&self) -> bool {
-        matches!(self, Self::TaskDt | Self::TaskLearnedDt { .. })
+        match self {
+            Self::TaskDt | Self::TaskLearnedDt { .. } => true,
+            Self::Layout { .. } => crate::prompt_tokens(self).contains(&crate::PromptToken::Task),
+            _ => false,
+        }
     }
 
     /// Learned z tokens per type (0 when there are none).
     pub fn learned_tokens(&self) -> usize {
         match *self {
-            Self::TaskLearnedDt { tokens } | Self::PureLearnedDt { tokens } => tokens,
+            Self::TaskLearnedDt { tokens }
+            | Self::PureLearnedDt { tokens }
+            | Self::Layout { tokens, .. } => tokens,
             _ => 0,
         }
     }
@@ -210,11 +243,7 @@ impl ModelConfig {
             return bad("act_dim", 0, "must be positive");
         }
         if self.prompt.uses_task_param() && self.task_dim == 0 {
-            return bad(
-                "task_dim",
-                0,
-                "task-dt and task-learned-dt need a task parameter",
-            );
+            return bad("task_dim", 0, "prompts with the task parameter c need one");
         }
         if self.hidden == 0 || self.heads == 0 || !self.hidden.is_multiple_of(self.heads) {
             return bad("heads", self.heads, "must be positive and divide hidden");
@@ -236,6 +265,9 @@ impl ModelConfig {
                 0,
                 "learned prompts need at least one token per type",
             );
+        }
+        if let PromptKind::Layout { layout, tokens } = self.prompt {
+            layout.tokens(tokens)?;
         }
         if let PromptKind::TrajectoryDt { episodes, steps } = self.prompt
             && episodes * steps == 0

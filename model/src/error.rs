@@ -69,6 +69,12 @@ pub enum ModelError {
         /// What is wrong.
         reason: String,
     },
+    /// A prompt layout could not be registered.
+    #[error("prompt layout registry: {message}")]
+    Registry {
+        /// Why (an id already taken).
+        message: String,
+    },
     /// No training task has any trajectory to sample from.
     #[error("no training data: {0}")]
     NoData(String),

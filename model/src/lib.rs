@@ -38,6 +38,7 @@ mod model_tests;
 mod params;
 mod policy;
 mod prompt;
+mod prompt_layout;
 pub mod sac;
 mod sampler;
 mod scalar;
@@ -62,6 +63,8 @@ pub use layers::{
 pub use method::Method;
 pub use params::{Init, ParamIndex, TensorSpec};
 pub use policy::{Context, Policy};
+pub use prompt::{PromptToken, prompt_tokens};
+pub use prompt_layout::{LayoutId, PromptLayout, register_prompt_layout};
 pub use sampler::{BatchSampler, SegmentSpec, TRAIN_PAD_ACTION, sample_trajectory_prompt};
 pub use scalar::Scalar;
 pub use synthetic::synthetic_batch;

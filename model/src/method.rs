@@ -1,18 +1,17 @@
 //! The five methods compared in the paper, with their ids (run names, JSON keys) and display
-//! names (table columns, plot legends): the one registry of methods that the prompt kinds,
-//! evaluation, tables and the command line read.
+//! names (table columns, plot legends), plus any registered prompt layout: the one registry of
+//! methods that the prompt kinds, evaluation, tables and the command line read.
 
 use std::fmt;
 use std::str::FromStr;
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::ModelError;
+use crate::prompt_layout::LayoutId;
 
-/// A prompting scheme of the Decision Transformer (paper §4, Table 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+/// A prompting scheme of the Decision Transformer (paper §4, Table 1), or a registered layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Method {
     /// Task parameters plus a learned prompt: the full minimalist prompt (ours).
     TaskLearnedDt,
@@ -24,6 +23,8 @@ pub enum Method {
     PureLearnedDt,
     /// No prompt.
     Dt,
+    /// A prompt layout registered with [`crate::register_prompt_layout`].
+    Layout(LayoutId),
 }
 
 impl Method {
@@ -36,6 +37,14 @@ impl Method {
         Method::Dt,
     ];
 
+    /// The paper's methods, then every registered layout: the tables' columns.
+    pub fn all() -> Vec<Method> {
+        Self::ALL
+            .into_iter()
+            .chain(LayoutId::all().into_iter().map(Method::Layout))
+            .collect()
+    }
+
     /// The id used in run directories and JSON: `task-learned-dt`, `task-dt`, ….
     pub fn id(self) -> &'static str {
         match self {
@@ -44,6 +53,7 @@ impl Method {
             Method::TrajectoryDt => "trajectory-dt",
             Method::PureLearnedDt => "pure-learned-dt",
             Method::Dt => "dt",
+            Method::Layout(layout) => layout.id(),
         }
     }
 
@@ -55,7 +65,48 @@ impl Method {
             Method::TrajectoryDt => "Trajectory-DT",
             Method::PureLearnedDt => "Pure-Learned-DT",
             Method::Dt => "DT",
+            Method::Layout(layout) => layout.layout().name,
         }
+    }
+
+    /// What the method's prompt is, in one line (`--help`).
+    pub fn summary(self) -> &'static str {
+        match self {
+            Method::TaskLearnedDt => {
+                "Task parameters plus a learned prompt: the full minimalist prompt (ours)"
+            }
+            Method::TaskDt => "Task parameters only (ours)",
+            Method::TrajectoryDt => "An expert trajectory segment as prompt (Prompt-DT)",
+            Method::PureLearnedDt => "A learned prompt only",
+            Method::Dt => "No prompt",
+            Method::Layout(layout) => layout.layout().summary,
+        }
+    }
+}
+
+impl Serialize for Method {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.id())
+    }
+}
+
+impl<'de> Deserialize<'de> for Method {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let id = String::deserialize(d)?;
+        id.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// `--method`'s values: the paper's methods (a layout registered at run time is not among
+/// them; the library functions take it).
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for Method {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Self::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.id()).help(self.summary()))
     }
 }
 
@@ -69,13 +120,17 @@ impl FromStr for Method {
     type Err = ModelError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Method::ALL
-            .into_iter()
+        let all = Method::all();
+        all.iter()
+            .copied()
             .find(|m| m.id() == s)
             .ok_or_else(|| ModelError::InvalidConfig {
                 field: "method",
-                value: format!("'{s}' (known: {})", Method::ALL.map(Method::id).join(", ")),
-                reason: "not a method of the paper",
+                value: format!(
+                    "'{s}' (known: {})",
+                    all.iter().map(|m| m.id()).collect::<Vec<_>>().join(", ")
+                ),
+                reason: "not a method of the paper nor a registered prompt layout",
             })
     }
 }

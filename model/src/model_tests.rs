@@ -4,6 +4,9 @@ use crate::batch::Batch;
 use crate::config::{ModelConfig, PromptKind};
 use crate::decision_transformer::{DecisionTransformer, Mode};
 use crate::layers::grad_check::check_grads_piecewise;
+use crate::method::Method;
+use crate::prompt::PromptToken;
+use crate::prompt_layout::{LayoutId, PromptLayout, register_prompt_layout};
 use crate::synthetic::synthetic_batch;
 use crate::workspace::Workspace;
 use rand::SeedableRng;
@@ -54,31 +57,127 @@ fn relu_pattern(ws: &Workspace<f64>) -> u64 {
     h.finish()
 }
 
+/// Central finite differences in f64 against the backward pass of a tiny model of `kind`.
+fn check_whole_model_gradients(kind: PromptKind) {
+    let cfg = tiny(kind);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut model = DecisionTransformer::<f64>::new(cfg.clone(), &mut rng).unwrap();
+    // 3 rows, the first left-padded: exercises fully masked query rows and the loss mask
+    let mut batch = synthetic_batch(&cfg, 3, 1, &mut rng).cast::<f64>();
+    // keep targets inside tanh's range so the loss is smooth and gradients are O(1)
+    batch
+        .actions
+        .iter_mut()
+        .for_each(|a| *a = a.clamp(-0.9, 0.9));
+    let mut ws = Workspace::new(&cfg, 3);
+    let mode = Mode::Train { seed: 5, step: 9 };
+    loss_of(&model, &mut ws, &batch, mode);
+    let mut grads = vec![0.0; model.params.len()];
+    model.backward(&mut ws, &batch, &mut grads, mode);
+    assert!(grads.iter().any(|g| *g != 0.0));
+    let params = model.params.clone();
+    check_grads_piecewise(kind.method().id(), &params, &grads, |p| {
+        model.params.copy_from_slice(p);
+        let loss = loss_of(&model, &mut ws, &batch, mode);
+        (loss, relu_pattern(&ws))
+    });
+}
+
 #[test]
 fn whole_model_gradients_match_finite_differences_for_every_prompt_kind() {
     for kind in KINDS {
-        let cfg = tiny(kind);
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut model = DecisionTransformer::<f64>::new(cfg.clone(), &mut rng).unwrap();
-        // 3 rows, the first left-padded: exercises fully masked query rows and the loss mask
-        let mut batch = synthetic_batch(&cfg, 3, 1, &mut rng).cast::<f64>();
-        // keep targets inside tanh's range so the loss is smooth and gradients are O(1)
-        batch
-            .actions
-            .iter_mut()
-            .for_each(|a| *a = a.clamp(-0.9, 0.9));
-        let mut ws = Workspace::new(&cfg, 3);
-        let mode = Mode::Train { seed: 5, step: 9 };
-        loss_of(&model, &mut ws, &batch, mode);
-        let mut grads = vec![0.0; model.params.len()];
-        model.backward(&mut ws, &batch, &mut grads, mode);
-        assert!(grads.iter().any(|g| *g != 0.0));
-        let params = model.params.clone();
-        check_grads_piecewise(kind.method().id(), &params, &grads, |p| {
-            model.params.copy_from_slice(p);
-            let loss = loss_of(&model, &mut ws, &batch, mode);
-            (loss, relu_pattern(&ws))
-        });
+        check_whole_model_gradients(kind);
+    }
+}
+
+/// `[c, z_R0, z_s0, z_a0, c, z_R1, z_s1, z_a1, ...]`: c before each interleaved triple, an
+/// order no built-in kind has.
+fn interleaved(n: usize) -> Vec<PromptToken> {
+    (0..n)
+        .flat_map(|i| {
+            std::iter::once(PromptToken::Task)
+                .chain((0..3).map(move |kind| PromptToken::Z { kind, i }))
+        })
+        .collect()
+}
+
+/// The test layout, registered once per test process.
+fn interleaved_layout() -> LayoutId {
+    static ONCE: std::sync::OnceLock<LayoutId> = std::sync::OnceLock::new();
+    *ONCE.get_or_init(|| {
+        match register_prompt_layout(PromptLayout {
+            id: "interleaved-task-learned-dt",
+            name: "Interleaved-Task-Learned-DT",
+            summary: "c before each interleaved (z_R, z_s, z_a) triple",
+            tokens: interleaved,
+        })
+        .unwrap()
+        {
+            Method::Layout(id) => id,
+            other => panic!("{other:?}"),
+        }
+    })
+}
+
+/// A registered layout trains as the built-in kinds do: its gradients check out, it counts
+/// its tokens from its list, and its config round-trips through serde by the layout's id.
+#[test]
+fn a_registered_layout_has_exact_gradients_and_round_trips() {
+    let layout = interleaved_layout();
+    let kind = PromptKind::Layout { layout, tokens: 2 };
+    check_whole_model_gradients(kind);
+    assert_eq!(kind.prompt_tokens(), 8);
+    assert!(kind.uses_task_param());
+    assert_eq!(kind.method().id(), "interleaved-task-learned-dt");
+    let json = serde_json::to_string(&kind).unwrap();
+    assert_eq!(
+        json,
+        r#"{"method":"layout","layout":"interleaved-task-learned-dt","tokens":2}"#
+    );
+    assert_eq!(serde_json::from_str::<PromptKind>(&json).unwrap(), kind);
+    let unknown = json.replace("interleaved-", "missing-");
+    let err = serde_json::from_str::<PromptKind>(&unknown)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("'missing-task-learned-dt' is not registered"),
+        "{err}"
+    );
+    assert_eq!(
+        "interleaved-task-learned-dt".parse::<Method>().unwrap(),
+        kind.method()
+    );
+    assert!(Method::all().contains(&kind.method()));
+}
+
+/// Layouts that the model cannot run, or whose id is a paper method's, are refused by name.
+#[test]
+fn invalid_layouts_are_refused() {
+    interleaved_layout();
+    let layout = |id, tokens| PromptLayout {
+        id,
+        name: "X",
+        summary: "x",
+        tokens,
+    };
+    let cases: [(PromptLayout, &str); 4] = [
+        (
+            layout("task-dt", |_| vec![PromptToken::Task]),
+            "paper's methods",
+        ),
+        (layout("empty", |_| Vec::new()), "at least one token"),
+        (
+            layout("twice", |_| vec![PromptToken::Z { kind: 0, i: 0 }; 2]),
+            "appear once",
+        ),
+        (
+            layout("interleaved-task-learned-dt", interleaved),
+            "already registered",
+        ),
+    ];
+    for (l, expected) in cases {
+        let err = register_prompt_layout(l).unwrap_err().to_string();
+        assert!(err.contains(expected), "{err}");
     }
 }
 

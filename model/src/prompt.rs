@@ -25,7 +25,8 @@ pub enum PromptToken {
 }
 
 /// Token list of a task/learned prompt: `[c,c,c]`, `[c, z_R.., c, z_s.., c, z_a..]` or
-/// `[z_R.., z_s.., z_a..]` (grouped by type, not interleaved — author's code). Empty otherwise.
+/// `[z_R.., z_s.., z_a..]` (grouped by type, not interleaved — author's code), or a registered
+/// layout's list ([`crate::PromptLayout`]). Empty otherwise.
 pub fn prompt_tokens(kind: &PromptKind) -> Vec<PromptToken> {
     let group = |with_c: bool, n: usize| {
         (0..3).flat_map(move |kind| {
@@ -39,6 +40,7 @@ pub fn prompt_tokens(kind: &PromptKind) -> Vec<PromptToken> {
         PromptKind::TaskDt => group(true, 0).collect(),
         PromptKind::TaskLearnedDt { tokens } => group(true, tokens).collect(),
         PromptKind::PureLearnedDt { tokens } => group(false, tokens).collect(),
+        PromptKind::Layout { layout, tokens } => (layout.layout().tokens)(tokens),
         PromptKind::Dt | PromptKind::TrajectoryDt { .. } => Vec::new(),
     }
 }

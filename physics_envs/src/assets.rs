@@ -41,9 +41,7 @@ pub const ANT_DIR_TASKS: (&str, &str) = (
 );
 
 /// Parses a TOML asset, naming the file and the field in the error.
-pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
-    asset: (&str, &str),
-) -> Result<T, ProblemError> {
+pub fn parse_toml<T: serde::de::DeserializeOwned>(asset: (&str, &str)) -> Result<T, ProblemError> {
     toml::from_str(asset.1).map_err(|e| ProblemError::Asset {
         file: asset.0.to_string(),
         message: e.to_string(),

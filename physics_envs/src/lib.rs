@@ -15,7 +15,7 @@ pub mod maze_layout;
 pub mod mutation;
 pub mod paper_defaults;
 pub mod problem;
-pub mod registry;
+pub use registry;
 pub mod revision;
 pub mod robots;
 pub mod scene;

@@ -42,7 +42,7 @@ pub struct PaperDefaults {
 
 impl PaperDefaults {
     /// [`Self::check`]ed, as an asset error naming `file` and `table`.
-    pub(crate) fn checked(self, file: &str, table: &str) -> Result<Self, ProblemError> {
+    pub fn checked(self, file: &str, table: &str) -> Result<Self, ProblemError> {
         self.check().map_err(|message| ProblemError::Asset {
             file: file.to_string(),
             message: format!("[{table}] {message}"),

@@ -7,7 +7,6 @@ use serde::{Deserialize, Serialize};
 use crate::delayed_reward::DelayedReward;
 use crate::episode_end::{EndAtSuccess, EpisodeEnd};
 use crate::paper_defaults::PaperDefaults;
-use crate::registry::{Entry, Registry};
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
 use crate::tasks::maze_goal::Maze2d;
@@ -15,6 +14,7 @@ use crate::tasks::ml1::{Ml1, Ml1Kind};
 use crate::tasks::ml10::Ml10;
 use crate::time_limit::TimeLimit;
 use crate::{Camera, Env, ProblemError};
+use registry::{Entry, Registry};
 
 /// One entry of the problem registry: an id and how to build the problem. Everything else a
 /// problem declares (dimensions, tasks, splits, the paper's defaults and its data source) comes

@@ -199,7 +199,7 @@ pub struct Camera {
 
 /// A task file's `[[camera]]` tables, checked: at least one, each [`Camera::check`]ed, as an
 /// asset error naming `file` and the table.
-pub(crate) fn checked_cameras(
+pub fn checked_cameras(
     file: &str,
     cameras: Vec<Camera>,
 ) -> Result<Vec<Camera>, crate::ProblemError> {

@@ -11,8 +11,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 
-use super::eval_cmd::EvalInputs;
-use super::train::{TrainArgs, run_config};
+use mpdt::study::EvalInputs;
+use mpdt::study::{TrainOptions, run_config};
 
 /// The benchmarks.
 #[derive(Debug, Subcommand)]
@@ -21,7 +21,7 @@ pub enum BenchCommand {
     Env(BenchEnvArgs),
     /// One DT training step (forward + backward + clip + AdamW) and batched inference, at the
     /// configurations of the PyTorch DT-step benchmark it is compared with.
-    Train(BenchTrainArgs),
+    Train(BenchTrainOptions),
     /// A full batched zero-shot evaluation (every test task × episodes, model inference
     /// included), in environment steps per second.
     Eval(BenchEvalArgs),
@@ -55,7 +55,7 @@ pub struct BenchSacArgs {
 #[derive(Debug, Args)]
 pub struct BenchEvalArgs {
     /// Problem id.
-    #[arg(long = "env", default_value = "maze2d", value_parser = super::problem_ids())]
+    #[arg(long = "env", default_value = "maze2d", value_parser = mpdt::study::problem_id_parser())]
     env: String,
     /// The DT variant (its weights are a fresh initialisation: throughput does not depend on
     /// them, since every episode runs to the time limit on maze2d).
@@ -80,7 +80,7 @@ pub struct BenchEvalArgs {
 
 /// Options of `mpdt bench train`.
 #[derive(Debug, Args)]
-pub struct BenchTrainArgs {
+pub struct BenchTrainOptions {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -93,7 +93,7 @@ pub struct BenchTrainArgs {
 #[derive(Debug, Args)]
 pub struct BenchEnvArgs {
     /// Problem id.
-    #[arg(long = "env", default_value = "maze2d", value_parser = super::problem_ids())]
+    #[arg(long = "env", default_value = "maze2d", value_parser = mpdt::study::problem_id_parser())]
     env: String,
     /// Worker threads. 1 steps a single env in this thread; more step a VecEnv on a pool.
     #[arg(long, default_value_t = 1)]
@@ -146,7 +146,7 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
+fn bench_train(args: &BenchTrainOptions) -> anyhow::Result<()> {
     for record in model::bench_suite(args.threads) {
         if args.json {
             println!("{}", serde_json::to_string(&record)?);
@@ -177,13 +177,13 @@ fn bench_eval(args: &BenchEvalArgs) -> anyhow::Result<()> {
     generate(&cfg, &data, &indicatif::ProgressBar::hidden())?;
     let dataset = Dataset::open(&data)?;
     let m = dataset.manifest();
-    let train_args = TrainArgs {
+    let train_args = TrainOptions {
         data: data.clone(),
         method: args.method,
         hidden: args.hidden,
         layers: args.layers,
         context: args.context,
-        ..TrainArgs::defaults(data.clone(), tmp.path().join("run"))
+        ..TrainOptions::defaults(data.clone(), tmp.path().join("run"))
     };
     let run = run_config(&train_args, &dataset)?;
     let model = model::DecisionTransformer::<f32>::new(

@@ -10,13 +10,13 @@ use data_gen::{
 };
 use physics_envs::{EpisodeEnd, RewardVariant};
 
-use super::progress::{bar, sac_bars};
+use mpdt::study::progress::{bar, sac_bars};
 
 /// Options of `mpdt gen`.
 #[derive(Debug, Args)]
 pub struct GenArgs {
     /// Problem id (see `mpdt info`).
-    #[arg(long = "env", value_parser = super::problem_ids())]
+    #[arg(long = "env", value_parser = mpdt::study::problem_id_parser())]
     env: String,
     /// Data quality; `all` for cheetah-vel and ant-dir. Medium and expert locomotion data are
     /// slices of SAC learners' episode streams; then `--out` is a root holding `streams/`

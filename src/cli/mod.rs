@@ -5,14 +5,8 @@ mod data;
 mod eval_cmd;
 mod gen_cmd;
 mod info;
-mod lock;
-mod paper;
-mod plan;
-mod preset;
-mod progress;
 mod report_cmd;
 mod reproduce;
-mod study_report;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -35,7 +29,7 @@ enum Command {
     #[command(subcommand)]
     Data(data::DataCommand),
     /// Train one method on a dataset's training tasks (resumable).
-    Train(train::TrainArgs),
+    Train(mpdt::study::TrainOptions),
     /// Evaluate a trained run on unseen (test) or seen (train) tasks.
     Eval(eval_cmd::EvalArgs),
     /// Run the whole study for a problem: data, all methods and seeds, tables and plots.
@@ -45,11 +39,6 @@ enum Command {
     /// Measure throughput; prints JSON with --json.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
-}
-
-/// `--env`'s values: the problem registry's ids, listed by `--help`.
-fn problem_ids() -> clap::builder::PossibleValuesParser {
-    clap::builder::PossibleValuesParser::new(physics_envs::PROBLEM_IDS)
 }
 
 /// Runs the parsed command.

@@ -9,7 +9,7 @@ use clap::Args;
 use eval::record::slug;
 use eval::{Method, PlotFiles, Report, StudyResults};
 
-use super::study_report::{StudyInfo, versions};
+use mpdt::study::report::{StudyInfo, versions};
 
 /// Options of `mpdt report`.
 #[derive(Debug, Args)]

@@ -21,7 +21,7 @@ use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
-    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step, tasks_from,
 };
 use crate::{
     Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
@@ -207,22 +207,11 @@ impl Env for AntDirEnv {
         let obs = self.obs();
         let finite = obs.iter().all(|x| x.is_finite());
         let terminated = fault.is_none() && !(finite && (lo..=hi).contains(&z));
-        Ok(Step {
-            obs,
-            reward: if fault.is_some() { 0.0 } else { reward },
-            terminated,
-            truncated: false,
-            success: false,
-            fault,
-        })
+        Ok(locomotion_step(obs, reward, terminated, fault))
     }
 
     fn privileged(&self) -> Privileged {
-        Privileged {
-            qpos: self.body.sim().qpos(),
-            qvel: self.body.sim().qvel(),
-            goal: vec![self.theta],
-        }
+        self.body.privileged(vec![self.theta])
     }
 
     /// The ant and a marker 1 m from its torso in the goal direction.

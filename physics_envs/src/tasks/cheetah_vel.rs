@@ -21,7 +21,7 @@ use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
-    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, tasks_from,
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step, tasks_from,
 };
 use crate::{
     Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
@@ -181,22 +181,11 @@ impl Env for CheetahVelEnv {
         let x_before = self.body.sim().root_position().x;
         let fault = self.body.advance(action).err();
         let reward = self.reward(x_before, self.body.sim().root_position().x, action);
-        Ok(Step {
-            obs: self.obs(),
-            reward: if fault.is_some() { 0.0 } else { reward },
-            terminated: false,
-            truncated: false,
-            success: false,
-            fault,
-        })
+        Ok(locomotion_step(self.obs(), reward, false, fault))
     }
 
     fn privileged(&self) -> Privileged {
-        Privileged {
-            qpos: self.body.sim().qpos(),
-            qvel: self.body.sim().qvel(),
-            goal: vec![self.goal],
-        }
+        self.body.privileged(vec![self.goal])
     }
 
     fn scene(&self) -> Scene {

@@ -14,8 +14,8 @@ use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
 use crate::{
-    Camera, Env, EnvOptions, EpisodeEnd, Fault, ProblemError, ProblemSpec, RewardVariant, Split,
-    Task,
+    Camera, Env, EnvOptions, EpisodeEnd, Fault, Privileged, ProblemError, ProblemSpec,
+    RewardVariant, Split, Step, Task,
 };
 
 /// Episode settings (`[episode]` in a locomotion task file).
@@ -37,14 +37,17 @@ pub struct EpisodeParams {
 }
 
 /// One `[[task]]` entry: its index, parameter value and split.
-pub(crate) struct TaskEntry {
+pub struct TaskEntry {
+    /// Position in the task list (0, 1, 2, ...).
     pub index: usize,
+    /// The task parameter c (one number for every locomotion family).
     pub param: f32,
+    /// Train or test.
     pub split: Split,
 }
 
 /// Checks that task indices run 0, 1, 2, ... and turns the entries into [`Task`]s.
-pub(crate) fn tasks_from(
+pub fn tasks_from(
     file: &str,
     episode_len: usize,
     entries: impl IntoIterator<Item = TaskEntry>,
@@ -70,12 +73,18 @@ pub(crate) fn tasks_from(
 }
 
 /// What a locomotion problem declares about itself, checked against its robot at load time.
-pub(crate) struct Layout {
+pub struct Layout {
+    /// Problem id (`--env`).
     pub id: &'static str,
+    /// Display name.
     pub name: &'static str,
+    /// Observation length.
     pub obs_dim: usize,
+    /// Action length (the robot's actuators).
     pub act_dim: usize,
+    /// MuJoCo `qpos` length of the robot.
     pub nq: usize,
+    /// MuJoCo `qvel` length of the robot.
     pub nv: usize,
 }
 
@@ -92,7 +101,7 @@ impl LocomotionProblem {
     /// revision covers simulator code revision `sim_revision`, the robot, the episode and physics
     /// settings and `extra` (the family's own settings).
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn load(
+    pub fn load(
         robot: (&str, &str),
         layout: &Layout,
         sim_revision: u32,
@@ -155,7 +164,7 @@ impl LocomotionProblem {
     }
 
     /// A fresh robot for one environment and the parameter of task `task`.
-    pub(crate) fn body_for(&self, task: usize) -> Result<(Locomotion, f32), ProblemError> {
+    pub fn body_for(&self, task: usize) -> Result<(Locomotion, f32), ProblemError> {
         let param = self.spec.task(task)?.param[0];
         let body = Locomotion::new(self.model.clone(), self.episode.clone());
         Ok((body, param))
@@ -163,7 +172,7 @@ impl LocomotionProblem {
 
     /// Checks `options` and wraps `env`, task `task`'s environment, in the problem's time
     /// limit, and that in the delayed reward when `options` asks for it.
-    pub(crate) fn wrapped<E: Env + 'static>(
+    pub fn wrapped<E: Env + 'static>(
         &self,
         options: EnvOptions,
         task: usize,
@@ -250,5 +259,27 @@ impl Locomotion {
     /// The control cost of the raw action (the reference uses the unclipped action).
     pub fn ctrl_cost(&self, action: &[f32]) -> f32 {
         self.params.ctrl_cost * action.iter().map(|a| a * a).sum::<f32>()
+    }
+
+    /// The robot's state and the task's `goal`, for the cross-checks.
+    pub fn privileged(&self, goal: Vec<f32>) -> Privileged {
+        Privileged {
+            qpos: self.sim.qpos(),
+            qvel: self.sim.qvel(),
+            goal,
+        }
+    }
+}
+
+/// A locomotion step (no success test): a step whose physics faulted earns no reward, so a
+/// blow-up never enters the data as a return.
+pub fn locomotion_step(obs: Vec<f32>, reward: f32, terminated: bool, fault: Option<Fault>) -> Step {
+    Step {
+        obs,
+        reward: if fault.is_some() { 0.0 } else { reward },
+        terminated,
+        truncated: false,
+        success: false,
+        fault,
     }
 }

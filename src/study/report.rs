@@ -14,7 +14,7 @@ use eval::{
 use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
-use super::eval_cmd::rollouts_dir;
+use super::evaluate::rollouts_dir;
 use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
 use super::reproduce::Study;
 use super::train::load_run_config;

@@ -1,6 +1,7 @@
 //! A registry of entries by id: a built-in table plus entries registered at run time, so that a
-//! crate outside this workspace can add a problem (or its data recipe) and run it through the
-//! same `gen`, `train` and `eval` functions, as `gymnasium.register` does for environments.
+//! crate outside this workspace can add a problem, its data recipe or a prompt layout and run
+//! it through the same `gen`, `train` and `eval` functions, as `gymnasium.register` does for
+//! environments. The one generic behind every registry of the workspace.
 
 use std::sync::RwLock;
 

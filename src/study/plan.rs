@@ -245,6 +245,17 @@ impl fmt::Display for Shard {
     }
 }
 
+/// The part of a study that one process runs ([`crate::study::Study::run`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Part {
+    /// Everything: the data, every run, the report.
+    All,
+    /// One interleaved part of the runs (`--shard K/N`); the data must exist.
+    Shard(Shard),
+    /// One job by its id (`--only ID`): the data, a run, or the report.
+    Only(String),
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,8 +10,9 @@ out=$(cd "$(dirname "$0")/.." && pwd)/docs/results
 for f in report.md results.json study.json; do
     [[ -f "$study/$f" ]] || { echo "publish_study.sh: $study/$f missing: is the study finished?" >&2; exit 1; }
 done
-stem=learning_curves
-[[ -f "$study/prompt_length_curves.png" ]] && stem=prompt_length_curves
+# the figure's stem as the study recorded it (learning_curves, or an ablation's own)
+stem=$(sed -n 's/.*"curves": *"\([^"]*\)".*/\1/p' "$study/study.json")
+[[ -n "$stem" ]] || { echo "publish_study.sh: $study/study.json names no curves figure" >&2; exit 1; }
 cp "$study/results.json" "$out/$name.json"
 cp "$study/study.json" "$out/$name-study.json"
 cp "$study/$stem.png" "$out/$name-curves.png"

@@ -99,6 +99,36 @@ fn with_paper(problems: &[ProblemScores], split: Split) -> ScoreTable {
         })
 }
 
+/// The method comparison: unseen tasks grouped as the paper's tables, the improvement
+/// table, seen tasks; each with the paper's rows.
+fn comparison(out: &mut String, problems: &[ProblemScores]) {
+    out.push_str(
+        "## Zero-shot performance on unseen tasks\n\nEach problem's row is followed by the \
+         paper's (mean ± std over its seeds 1, 6, 8), grouped as the paper's tables.\n",
+    );
+    for table in [PaperTable::Main, PaperTable::Ml10, PaperTable::Maze2d] {
+        let rows: Vec<ProblemScores> = problems
+            .iter()
+            .filter(|p| PaperTable::of(&p.id) == table)
+            .cloned()
+            .collect();
+        if !rows.is_empty() {
+            writeln!(out, "\n### {}\n", table.caption()).expect("writing to a String");
+            out.push_str(&with_paper(&rows, Split::Test).to_markdown());
+        }
+    }
+    if let Some(table) = improvement_table(problems) {
+        out.push_str(
+            "\n## Performance improvement on unseen tasks\n\nDifferences of mean scores, \
+             the paper's beside; *inside spread* when |Δ| is at most the sum of the two \
+             methods' stds over seeds (their one-std bands overlap).\n\n",
+        );
+        out.push_str(&table);
+    }
+    out.push_str("\n## Performance on seen (training) tasks\n\n");
+    out.push_str(&with_paper(problems, Split::Train).to_markdown());
+}
+
 /// `mean ± std` of per-seed values, or "–".
 fn cell(values: Option<&Vec<f32>>) -> String {
     values
@@ -224,31 +254,16 @@ impl Report {
             .expect("writing to a String");
         }
         let problems = &self.study.problems;
-        out.push_str(
-            "## Zero-shot performance on unseen tasks\n\nEach problem's row is followed by the \
-             paper's (mean ± std over its seeds 1, 6, 8), grouped as the paper's tables.\n",
-        );
-        for table in [PaperTable::Main, PaperTable::Ml10, PaperTable::Maze2d] {
-            let rows: Vec<ProblemScores> = problems
-                .iter()
-                .filter(|p| PaperTable::of(&p.id) == table)
-                .cloned()
-                .collect();
-            if !rows.is_empty() {
-                writeln!(out, "\n### {}\n", table.caption()).expect("writing to a String");
-                out.push_str(&with_paper(&rows, Split::Test).to_markdown());
-            }
+        // the method comparison's tables, for the problems that have one (an ablation-only
+        // study has its own tables below)
+        let compared: Vec<ProblemScores> = problems
+            .iter()
+            .filter(|p| !p.unseen.is_empty() || !p.seen.is_empty())
+            .cloned()
+            .collect();
+        if !compared.is_empty() {
+            comparison(&mut out, &compared);
         }
-        if let Some(table) = improvement_table(problems) {
-            out.push_str(
-                "\n## Performance improvement on unseen tasks\n\nDifferences of mean scores, \
-                 the paper's beside; *inside spread* when |Δ| is at most the sum of the two \
-                 methods' stds over seeds (their one-std bands overlap).\n\n",
-            );
-            out.push_str(&table);
-        }
-        out.push_str("\n## Performance on seen (training) tasks\n\n");
-        out.push_str(&with_paper(problems, Split::Train).to_markdown());
         for p in problems.iter().filter(|p| !p.unseen.is_empty()) {
             unseen_details(&mut out, p);
         }

@@ -268,3 +268,31 @@ fn a_study_file_whose_summary_disagrees_with_its_scores_is_rejected() {
         "{err}"
     );
 }
+
+/// An ablation-only study (the sparse-reward ablation) prints its ablation table and no
+/// method-comparison tables, whose cells would all be empty.
+#[test]
+fn an_ablation_only_report_has_no_empty_comparison_tables() {
+    let mut study = StudyResults::default();
+    let ant = study.problem_mut("ant-dir", "Ant-Direction");
+    for (reward, score) in [("dense", 15.0), ("delayed", 14.0)] {
+        ant.add_ablation(
+            eval::AblationTable::SparseReward,
+            reward,
+            Method::TaskDt,
+            &results(Split::Test, score, 0),
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = Report::new("ant-dir sparse", study)
+        .write(dir.path())
+        .unwrap();
+    let md = fs::read_to_string(&out.markdown).unwrap();
+    assert!(md.contains("## Sparse-reward ablation"), "{md}");
+    for heading in [
+        "## Zero-shot performance on unseen tasks",
+        "## Performance on seen (training) tasks",
+    ] {
+        assert!(!md.contains(heading), "{heading} in {md}");
+    }
+}

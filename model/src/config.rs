@@ -40,16 +40,25 @@ pub enum PromptKind {
     },
 }
 
+/// Learned tokens per type n of a learned prompt of length `len` = 3n.
+fn tokens_per_type(len: usize) -> Result<usize> {
+    if !len.is_multiple_of(3) {
+        return Err(ModelError::InvalidConfig {
+            field: "prompt_len",
+            value: len.to_string(),
+            reason: "must be a multiple of 3 (n tokens per R/s/a type)",
+        });
+    }
+    Ok(len / 3)
+}
+
 impl PromptKind {
     /// `task-learned-dt` from the CLI's `--prompt-len L = 3n` (15 → n = 5); `L = 0` is `task-dt`.
     pub fn task_learned_from_len(len: usize) -> Result<Self> {
         match len {
             0 => Ok(Self::TaskDt),
-            l if l.is_multiple_of(3) => Ok(Self::TaskLearnedDt { tokens: l / 3 }),
-            l => Err(ModelError::InvalidConfig {
-                field: "prompt_len",
-                value: l.to_string(),
-                reason: "must be a multiple of 3 (n tokens per R/s/a type)",
+            l => Ok(Self::TaskLearnedDt {
+                tokens: tokens_per_type(l)?,
             }),
         }
     }
@@ -68,16 +77,9 @@ impl PromptKind {
 
     /// A registered layout from `--prompt-len L = 3n`; `L` must be a multiple of 3.
     pub fn layout_from_len(layout: LayoutId, len: usize) -> Result<Self> {
-        if !len.is_multiple_of(3) {
-            return Err(ModelError::InvalidConfig {
-                field: "prompt_len",
-                value: len.to_string(),
-                reason: "must be a multiple of 3 (n tokens per R/s/a type)",
-            });
-        }
         Ok(Self::Layout {
             layout,
-            tokens: len / 3,
+            tokens: tokens_per_type(len)?,
         })
     }
 

@@ -37,8 +37,9 @@ impl Entry for PromptLayout {
 /// The registered layouts (none is built in: the paper's methods are [`Method`]'s own).
 static LAYOUTS: Registry<PromptLayout> = Registry::new(&[]);
 
-/// Checks that `tokens(n)` is a layout's list: not empty, learned tokens in range and unique.
-fn check_tokens(layout: &PromptLayout, n: usize) -> Result<()> {
+/// The layout's list for `n` learned tokens per type, checked: not empty, learned tokens in
+/// range and unique.
+fn checked_tokens(layout: &PromptLayout, n: usize) -> Result<Vec<PromptToken>> {
     let list = (layout.tokens)(n);
     let bad = |reason| ModelError::InvalidConfig {
         field: "prompt layout",
@@ -60,7 +61,7 @@ fn check_tokens(layout: &PromptLayout, n: usize) -> Result<()> {
             seen.push((kind, i));
         }
     }
-    Ok(())
+    Ok(list)
 }
 
 /// Registers `layout` as a method: from here on `Method::from_str`, checkpoints and the study
@@ -75,59 +76,82 @@ pub fn register_prompt_layout(layout: PromptLayout) -> Result<Method> {
         });
     }
     for n in [1, 5] {
-        check_tokens(&layout, n)?;
+        checked_tokens(&layout, n)?;
     }
     LAYOUTS
         .register(layout)
         .map_err(|message| ModelError::Registry { message })?;
-    Ok(Method::Layout(LayoutId(layout.id)))
+    Ok(Method::Layout(LayoutId(layout)))
 }
 
-/// A registered layout, as [`Method`] and [`crate::PromptKind`] hold it: `Copy`, written as
-/// its id, and read back only if the layout is registered in the reading process.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct LayoutId(&'static str);
+/// A registered layout, as [`Method`] and [`crate::PromptKind`] hold it: `Copy`, compared and
+/// written by its id (unique in the registry), and read back only if the layout is registered
+/// in the reading process. It carries the layout, so using it never looks the registry up.
+#[derive(Clone, Copy, Debug)]
+pub struct LayoutId(PromptLayout);
 
 impl LayoutId {
     /// The registered layout with this id.
     pub fn find(id: &str) -> Option<Self> {
-        LAYOUTS.find(id).map(|l| Self(l.id))
+        LAYOUTS.find(id).map(Self)
     }
 
     /// Every registered layout, in registration order.
     pub fn all() -> Vec<Self> {
-        LAYOUTS.ids().into_iter().map(Self).collect()
+        LAYOUTS.ids().into_iter().filter_map(Self::find).collect()
     }
 
     /// The layout's id.
     pub fn id(self) -> &'static str {
-        self.0
+        self.0.id
     }
 
-    /// The layout itself (a `LayoutId` is only made for a registered one).
+    /// The layout itself.
     pub fn layout(self) -> PromptLayout {
-        LAYOUTS
-            .find(self.0)
-            .expect("a LayoutId names a registered layout")
+        self.0
     }
 
     /// Its token list for `n` learned tokens per type, checked.
     pub fn tokens(self, n: usize) -> Result<Vec<PromptToken>> {
-        let layout = self.layout();
-        check_tokens(&layout, n)?;
-        Ok((layout.tokens)(n))
+        checked_tokens(&self.0, n)
+    }
+}
+
+impl PartialEq for LayoutId {
+    fn eq(&self, other: &Self) -> bool {
+        self.id() == other.id()
+    }
+}
+
+impl Eq for LayoutId {}
+
+impl PartialOrd for LayoutId {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for LayoutId {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.id().cmp(other.id())
+    }
+}
+
+impl std::hash::Hash for LayoutId {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.id().hash(state);
     }
 }
 
 impl fmt::Display for LayoutId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.0)
+        f.write_str(self.id())
     }
 }
 
 impl Serialize for LayoutId {
     fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.0)
+        s.serialize_str(self.id())
     }
 }
 

@@ -21,7 +21,7 @@ pub enum BenchCommand {
     Env(BenchEnvArgs),
     /// One DT training step (forward + backward + clip + AdamW) and batched inference, at the
     /// configurations of the PyTorch DT-step benchmark it is compared with.
-    Train(BenchTrainOptions),
+    Train(BenchTrainArgs),
     /// A full batched zero-shot evaluation (every test task × episodes, model inference
     /// included), in environment steps per second.
     Eval(BenchEvalArgs),
@@ -80,7 +80,7 @@ pub struct BenchEvalArgs {
 
 /// Options of `mpdt bench train`.
 #[derive(Debug, Args)]
-pub struct BenchTrainOptions {
+pub struct BenchTrainArgs {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -146,7 +146,7 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn bench_train(args: &BenchTrainOptions) -> anyhow::Result<()> {
+fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
     for record in model::bench_suite(args.threads) {
         if args.json {
             println!("{}", serde_json::to_string(&record)?);

@@ -10,7 +10,8 @@ use eval::record::{RecordChoice, Recorder};
 use model::Policy;
 use physics_envs::Split;
 
-use mpdt::study::evaluate::{EvalInputs, print_table, save_results};
+use eval::EvalResults;
+use mpdt::study::evaluate::{EvalInputs, save_results};
 use mpdt::study::train::{eval_data_path, eval_refs_path, load_run_config};
 
 /// Options of `mpdt eval`.
@@ -49,6 +50,28 @@ pub struct EvalArgs {
     /// With `--record`: only these task indices (default: every evaluated task).
     #[arg(long, value_delimiter = ',', requires = "record")]
     record_tasks: Option<Vec<usize>>,
+}
+
+/// Prints a per-task table.
+pub fn print_table(results: &EvalResults) {
+    println!("task  param           return_mean  normalized  success");
+    for t in &results.per_task {
+        println!(
+            "{:>4}  {:<14}  {:>11.2}  {:>10.2}  {:>7.2}",
+            t.index,
+            format!("{:?}", t.param),
+            t.return_mean,
+            t.normalized_score,
+            t.success_rate
+        );
+    }
+    println!(
+        "{} split: mean normalised score {:.2} (± {:.2} over tasks), success {:.2}",
+        results.split,
+        results.normalized_score_mean,
+        results.normalized_score_std,
+        results.success_rate_mean
+    );
 }
 
 /// Checks that `--record` asks for episodes the evaluation runs: at least one, no more than

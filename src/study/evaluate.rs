@@ -163,28 +163,6 @@ pub fn save_results(run: &Path, results: &EvalResults) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Prints a per-task table.
-pub fn print_table(results: &EvalResults) {
-    println!("task  param           return_mean  normalized  success");
-    for t in &results.per_task {
-        println!(
-            "{:>4}  {:<14}  {:>11.2}  {:>10.2}  {:>7.2}",
-            t.index,
-            format!("{:?}", t.param),
-            t.return_mean,
-            t.normalized_score,
-            t.success_rate
-        );
-    }
-    println!(
-        "{} split: mean normalised score {:.2} (± {:.2} over tasks), success {:.2}",
-        results.split,
-        results.normalized_score_mean,
-        results.normalized_score_std,
-        results.success_rate_mean
-    );
-}
-
 #[cfg(test)]
 mod tests {
     use data_gen::{GenConfig, Quality, generate};

@@ -111,13 +111,7 @@ pub struct Study {
 impl Study {
     /// Resolves the options: the named preset, the methods, the runs, the data directory.
     pub fn new(args: StudyOptions) -> anyhow::Result<Self> {
-        let preset = Preset::named(&args.preset)?;
-        Self::with_preset(args, preset)
-    }
-
-    /// As [`Self::new`] with a budget of the caller's instead of a named preset (its
-    /// `seeds` unless the options give them).
-    pub fn with_preset(args: StudyOptions, mut preset: Preset) -> anyhow::Result<Self> {
+        let mut preset = Preset::named(&args.preset)?;
         if let Some(seeds) = &args.seeds {
             preset.seeds = seeds.clone();
         }

@@ -294,15 +294,7 @@ mod tests {
     use physics_envs::Mesh;
 
     fn camera(plane: Plane) -> Camera {
-        Camera {
-            plane,
-            half_width: 1.0,
-            half_height: 0.5,
-            center: [0.0; 3],
-            follow: false,
-            ground: false,
-            near_cut: None,
-        }
+        Camera::fixed(plane, 1.0, 0.5, [0.0; 3])
     }
 
     /// A square of side 2·h at height z in the xy plane.

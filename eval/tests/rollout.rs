@@ -5,8 +5,8 @@
 use physics_envs::seeding::derive_seed;
 use physics_envs::time_limit::TimeLimit;
 use physics_envs::{
-    Camera, DataSource, Env, EnvError, EnvOptions, EpisodeEnd, Fault, PaperDefaults, Plane,
-    Privileged, Problem, ProblemError, ProblemSpec, RewardVariant, Scene, Split, Step, Task,
+    Camera, DataSource, Env, EnvError, EnvOptions, EpisodeEnd, Fault, ObsBounds, PaperDefaults,
+    Plane, Privileged, Problem, ProblemError, ProblemSpec, RewardVariant, Scene, Split, Step, Task,
 };
 
 use eval::{
@@ -36,6 +36,7 @@ impl MockProblem {
                 id: "mock".into(),
                 name: "Mock".into(),
                 obs_dim: 2,
+                obs_bounds: ObsBounds::unbounded(2),
                 act_dim: 1,
                 task_dim: 2,
                 episode_len: 10,
@@ -58,15 +59,7 @@ impl MockProblem {
                     prompt_trajectories: 1,
                 },
                 physics_revision: "mock-s1-000000000000".into(),
-                cameras: vec![Camera {
-                    plane: Plane::Xy,
-                    half_width: 1.0,
-                    half_height: 1.0,
-                    center: [0.0; 3],
-                    follow: false,
-                    ground: false,
-                    near_cut: None,
-                }],
+                cameras: vec![Camera::fixed(Plane::Xy, 1.0, 1.0, [0.0; 3])],
             },
             faults: false,
             endless: false,

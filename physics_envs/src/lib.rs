@@ -13,6 +13,7 @@ pub mod episode_end;
 pub mod error;
 pub mod maze_layout;
 pub mod mutation;
+pub mod obs_bounds;
 pub mod paper_defaults;
 pub mod problem;
 pub use registry;
@@ -28,6 +29,7 @@ pub use env::{Env, Fault, Privileged, Step};
 pub use episode_end::EpisodeEnd;
 pub use error::{EnvError, ProblemError};
 pub use maze_layout::MazeLayout;
+pub use obs_bounds::ObsBounds;
 pub use paper_defaults::{DataSource, PaperDefaults};
 pub use problem::{
     EnvOptions, PROBLEM_IDS, PROBLEMS, Problem, ProblemEntry, ProblemSpec, RewardVariant, Split,

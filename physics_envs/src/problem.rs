@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::delayed_reward::DelayedReward;
 use crate::episode_end::{EndAtSuccess, EpisodeEnd};
+use crate::obs_bounds::ObsBounds;
 use crate::paper_defaults::PaperDefaults;
 use crate::tasks::ant_dir::AntDir;
 use crate::tasks::cheetah_vel::CheetahVel;
@@ -178,6 +179,8 @@ pub struct ProblemSpec {
     pub name: String,
     /// Observation length.
     pub obs_dim: usize,
+    /// The box every observation lies in (the source environment's observation space).
+    pub obs_bounds: ObsBounds,
     /// Action length.
     pub act_dim: usize,
     /// Task-parameter length dim(c).

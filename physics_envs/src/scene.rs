@@ -93,6 +93,10 @@ fn mesh_of(shape: &dyn Shape, pose: &Pose) -> Option<(Vec<Vector>, Vec<[u32; 3]>
 impl Scene {
     /// Every collider of `world` (compounds taken apart), each marked by `part_of` its body
     /// (`None` for a collider without one).
+    ///
+    /// Static scenery is meshed again on every call: that costs 7–33 µs a frame (maze2d,
+    /// cheetah-vel, ML1, ML10), against 0.8–2.1 ms for drawing the frame, so caching it is not
+    /// worth a second code path.
     pub fn of_world(
         world: &PhysicsWorld,
         part_of: impl Fn(Option<RigidBodyHandle>) -> Part,
@@ -218,6 +222,20 @@ pub fn checked_cameras(
 }
 
 impl Camera {
+    /// A fixed camera on `plane` showing 2·`half_width` × 2·`half_height` m around `center`,
+    /// with no ground line and no cut-away.
+    pub fn fixed(plane: Plane, half_width: f32, half_height: f32, center: [f32; 3]) -> Self {
+        Self {
+            plane,
+            half_width,
+            half_height,
+            center,
+            follow: false,
+            ground: false,
+            near_cut: None,
+        }
+    }
+
     /// Checks that the picture has a positive finite size and a finite centre.
     pub fn check(&self) -> Result<(), String> {
         for (name, v) in [
@@ -287,15 +305,7 @@ mod tests {
 
     #[test]
     fn a_camera_needs_a_positive_width_and_a_finite_centre() {
-        let camera = Camera {
-            plane: Plane::Xy,
-            half_width: 1.0,
-            half_height: 0.5,
-            center: [0.0; 3],
-            follow: false,
-            ground: false,
-            near_cut: None,
-        };
+        let camera = Camera::fixed(Plane::Xy, 1.0, 0.5, [0.0; 3]);
         assert!(camera.check().is_ok());
         let err = Camera {
             half_width: 0.0,

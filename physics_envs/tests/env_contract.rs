@@ -1,5 +1,5 @@
 //! The contract every registered problem keeps, checked on each one the same way: a consistent
-//! spec, observations of the stated length, one seed giving one episode bit for bit, finite
+//! spec, observations of the stated length inside the declared bounds, one seed giving one episode bit for bit, finite
 //! states and rewards under random actions, episodes that end by the stated rule within the
 //! time limit, and bad actions refused without touching the state.
 
@@ -45,6 +45,8 @@ fn every_registered_problem_keeps_the_env_contract() {
             spec.obs_dim > 0 && spec.act_dim > 0 && spec.task_dim > 0,
             "{id}"
         );
+        assert_eq!(spec.obs_bounds.dim(), spec.obs_dim, "{id}: bounds");
+        assert_eq!(spec.obs_bounds.high.len(), spec.obs_dim, "{id}: bounds");
         for (i, t) in spec.tasks.iter().enumerate() {
             assert_eq!(
                 (t.index, t.param.len()),
@@ -88,6 +90,13 @@ fn every_registered_problem_keeps_the_env_contract() {
                     .all(|o| o.len() == spec.obs_dim && o.iter().all(|x| x.is_finite())),
                 "{id} task {task}: an observation of the wrong length or not finite"
             );
+            for (t, o) in obs.iter().enumerate() {
+                assert_eq!(
+                    spec.obs_bounds.first_outside(o),
+                    None,
+                    "{id} task {task} step {t}: (coordinate, value) outside the declared bounds"
+                );
+            }
             assert!(
                 steps
                     .iter()

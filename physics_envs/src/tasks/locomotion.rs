@@ -10,6 +10,7 @@ use rand_distr::StandardNormal;
 use rapier3d::math::Vector;
 use serde::Deserialize;
 
+use crate::obs_bounds::ObsBounds;
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
@@ -134,6 +135,7 @@ impl LocomotionProblem {
             id: layout.id.into(),
             name: layout.name.into(),
             obs_dim: layout.obs_dim,
+            obs_bounds: ObsBounds::unbounded(layout.obs_dim),
             act_dim: layout.act_dim,
             task_dim: 1,
             episode_len: episode.length,

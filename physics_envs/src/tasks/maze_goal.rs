@@ -19,6 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::Deserialize;
 
+use crate::obs_bounds::ObsBounds;
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 
@@ -146,6 +147,7 @@ impl Maze2d {
             id: "maze2d".into(),
             name: "Maze2D".into(),
             obs_dim: OBS_DIM,
+            obs_bounds: ObsBounds::unbounded(OBS_DIM),
             act_dim: ACT_DIM,
             task_dim: 2,
             episode_len: asset.episode.length,

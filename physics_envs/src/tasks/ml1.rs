@@ -35,8 +35,8 @@ use crate::tasks::metaworld_reward::{
 };
 use crate::tasks::ml10::MetaTask;
 use crate::{
-    Camera, Env, EnvError, EnvOptions, EpisodeEnd, Privileged, Problem, ProblemError, ProblemSpec,
-    RewardVariant, Scene, Split, Step, Task,
+    Camera, Env, EnvError, EnvOptions, EpisodeEnd, ObsBounds, Privileged, Problem, ProblemError,
+    ProblemSpec, RewardVariant, Scene, Split, Step, Task,
 };
 
 /// Observation length.
@@ -45,6 +45,33 @@ pub const OBS_DIM: usize = 39;
 pub const ACT_DIM: usize = 4;
 /// One frame of the observation: hand, opening, puck position and quaternion, padding.
 pub(crate) const FRAME: usize = 18;
+
+/// The box the hand position is declared to stay in (`SawyerXYZEnv._HAND_SPACE`, Meta-World v2
+/// `sawyer_xyz_env.py`, the same in the author's vendored copy); every meta-task's mocap range
+/// lies inside it.
+const HAND_SPACE: ([f32; 3], [f32; 3]) = ([-0.525, 0.348, -0.0525], [0.525, 1.025, 0.7]);
+
+/// Meta-World's declared observation space (`SawyerXYZEnv.observation_space`): per frame the
+/// hand in [`HAND_SPACE`], the gripper opening in [−1, 1] and 14 unbounded object coordinates;
+/// the hidden goal's three zeros bounded by [0, 0].
+pub(crate) fn observation_bounds() -> ObsBounds {
+    let (hand_low, hand_high) = HAND_SPACE;
+    let mut bounds = ObsBounds {
+        low: Vec::with_capacity(OBS_DIM),
+        high: Vec::with_capacity(OBS_DIM),
+    };
+    for _ in 0..2 {
+        bounds.low.extend(hand_low);
+        bounds.low.push(-1.0);
+        bounds.low.extend([f32::NEG_INFINITY; FRAME - 4]);
+        bounds.high.extend(hand_high);
+        bounds.high.push(1.0);
+        bounds.high.extend([f32::INFINITY; FRAME - 4]);
+    }
+    bounds.low.extend([0.0; 3]);
+    bounds.high.extend([0.0; 3]);
+    bounds
+}
 
 /// Which ML1 problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -346,6 +373,7 @@ impl Ml1 {
             id: kind.id().into(),
             name: kind.name().into(),
             obs_dim: OBS_DIM,
+            obs_bounds: observation_bounds(),
             act_dim: ACT_DIM,
             task_dim: 3,
             episode_len: max_path_length + 1,

@@ -343,6 +343,7 @@ impl Ml10 {
             id: "ml10".into(),
             name: "ML10".into(),
             obs_dim: crate::tasks::ml1::OBS_DIM,
+            obs_bounds: crate::tasks::ml1::observation_bounds(),
             act_dim: crate::tasks::ml1::ACT_DIM,
             task_dim: 3,
             episode_len: longest + 1,

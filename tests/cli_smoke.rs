@@ -1,36 +1,10 @@
 //! Every subcommand of `mpdt` end to end on a tiny budget, and its errors.
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn mpdt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpdt"))
-        .args(args)
-        .output()
-        .expect("mpdt runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// `mpdt gen --env maze2d` of 2 + 1 episodes per task and 2 random ones, with `extra`.
-fn gen_tiny_maze(extra: &[&str], out: &str) -> Output {
-    let mut args = vec![
-        "gen",
-        "--env",
-        "maze2d",
-        "--episodes",
-        "2",
-        "--prompt-episodes",
-        "1",
-        "--random-episodes",
-        "2",
-    ];
-    args.extend_from_slice(extra);
-    args.extend(["--out", out]);
-    mpdt(&args)
-}
+use common::{gen_tiny_maze, mpdt, stderr};
 
 fn fails_with_one_line(args: &[&str], needle: &str) {
     let out = mpdt(args);

@@ -3,8 +3,12 @@
 //! reader. Needs python3 with `tensorboardX` and `tensorboard`; CI installs them and sets
 //! `MPDT_REQUIRE_TENSORBOARD`, so there it cannot be skipped.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
+
+use common::{gen_tiny_maze, stderr};
 
 /// Runs `cmd`, failing the test with its stderr unless it succeeds.
 fn succeed(cmd: &mut Command) -> Output {
@@ -25,8 +29,10 @@ fn python_has_tensorboard() -> bool {
         .unwrap_or(false)
 }
 
+/// Runs `mpdt` with `args`, failing the test with its stderr unless it succeeds.
 fn mpdt(args: &[&str]) {
-    succeed(Command::new(env!("CARGO_BIN_EXE_mpdt")).args(args));
+    let out = common::mpdt(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
 }
 
 /// Every scalar tag of the TensorBoard run in `dir` with its number of events and first step.
@@ -50,20 +56,8 @@ fn dt_and_sac_logs_become_tensorboard_scalars() {
     let data = root.path().join("data");
     let run = root.path().join("run");
     let (d, r) = (data.to_str().unwrap(), run.to_str().unwrap());
-    mpdt(
-        &[
-            "gen",
-            "--env",
-            "maze2d",
-            "--episodes",
-            "2",
-            "--prompt-episodes",
-            "1",
-        ]
-        .into_iter()
-        .chain(["--random-episodes", "2", "--out", d])
-        .collect::<Vec<_>>(),
-    );
+    let out = gen_tiny_maze(&[], d);
+    assert!(out.status.success(), "gen: {}", stderr(&out));
     let mut train = vec!["train", "--data", d, "--method", "task-dt", "--iters", "3"];
     train.extend(["--steps-per-iter", "1", "--hidden", "16", "--layers", "1"]);
     train.extend(["--batch-per-task", "1", "--eval-every", "2", "--out", r]);

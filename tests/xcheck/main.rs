@@ -822,6 +822,7 @@ fn main_checks() -> Report {
     check_rewards(&mut report, &cheetah, &ant);
     sawyer::check_rewards(&mut report, &ml1);
     let ml10 = Ml10::load().unwrap();
+    ml10::check_geometry(&mut report, &ml10);
     ml10::check_rewards(&mut report, &ml10);
     let mut cheetah_nominal = cheetah.task_env(0).unwrap();
     cheetah_nominal.set_state(&cheetah.model().qpos0(), &vec![0.0; cheetah.model().nv()]);
@@ -870,6 +871,16 @@ fn xcheck_report() {
     let path = dir.join("report.md");
     std::fs::write(&path, report.markdown()).unwrap();
     eprintln!("wrote {}", path.display());
+    assert_passed(&report);
+}
+
+/// ML10's fixture geometry alone (part of check 1), for a quick run:
+/// `cargo test --features xcheck --test xcheck fixture_geometry`.
+#[test]
+fn fixture_geometry_matches_metaworld() {
+    let mut report = Report::default();
+    ml10::check_geometry(&mut report, &Ml10::load().unwrap());
+    eprintln!("{}", report.markdown());
     assert_passed(&report);
 }
 

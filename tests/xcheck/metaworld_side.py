@@ -23,6 +23,13 @@ Jobs (the "kind" field):
               _obj_to_target_init and peg-insert-side's peg_head_pos_init
   experts  -- up to 500 steps per task, stopping at the first success: the 1-based step of the
               first success, or null
+  geometry -- the compiled model after the reset of the first task: the world pose of each
+              named body that exists; the world-frame bounding box of every collision geom
+              (contype or conaffinity set) of the fixture, split into the housing (the subtree
+              of the named bodies' top-level ancestor) and the link's subtree; the link's
+              mass, centre of mass and principal inertia; per named joint its world anchor and
+              axis, range, damping, armature, stiffness, spring reference and coordinate; per named site
+              its world position (names that are no MuJoCo body or site are left out)
   actions  -- open-loop action sequences ("sequences") on the first task, each from a fresh
               reset: obs[0:7] at reset, then per step obs[0:7] (hand xpos, obs[3], the object)
               and the mocap position (data.mocap_pos)
@@ -182,7 +189,111 @@ def actions_job(job):
     return {"sequences": out}
 
 
-JOBS = {"rewards": rewards_job, "experts": experts_job, "actions": actions_job}
+def geom_aabb(model, data, g):
+    """World-frame bounding box (min, max) of geom g, or None for a shape mpdt does not use."""
+    import mujoco
+
+    kind = model.geom_type[g]
+    size, centre = model.geom_size[g], data.geom_xpos[g]
+    rot = data.geom_xmat[g].reshape(3, 3)
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        half = np.abs(rot) @ size
+    elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        half = np.full(3, size[0])
+    elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        half = np.abs(rot[:, 2]) * size[1] + size[0]
+    elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        axis = rot[:, 2]
+        half = np.abs(axis) * size[1] + size[0] * np.sqrt(np.clip(1 - axis**2, 0, 1))
+    else:
+        return None
+    return {"type": mujoco.mjtGeom(kind).name[7:].lower(), "min": vec(centre - half), "max": vec(centre + half)}
+
+
+def geometry_job(job):
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+    env = ALL_V3_ENVIRONMENTS[job["env"]]()
+    set_task(env, job["env"], job["tasks"][0])
+    env.reset()
+    model, data = env.model, env.data
+    known = {model.body(i).name: i for i in range(model.nbody)}
+    named = [known[n] for n in job["bodies"] if n in known]
+    if not named:
+        raise ValueError(f"none of {job['bodies']} is a body of {job['env']}")
+
+    def root(b):
+        while model.body_parentid[b] != 0:
+            b = model.body_parentid[b]
+        return b
+
+    def subtree(top):
+        return {b for b in range(model.nbody) if b == top or in_subtree(b, top)}
+
+    def in_subtree(b, top):
+        while b != 0:
+            if b == top:
+                return True
+            b = model.body_parentid[b]
+        return False
+
+    def geoms(bodies):
+        found = [
+            geom_aabb(model, data, g)
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] in bodies and (model.geom_contype[g] or model.geom_conaffinity[g])
+        ]
+        return [g for g in found if g is not None], sum(g is None for g in found)
+
+    top = root(named[0])
+    link = known[job["link"]] if job["link"] else None
+    moving = subtree(link) if link is not None else set()
+    housing, housing_other = geoms(subtree(top) - moving)
+    out = {
+        "root": model.body(top).name,
+        "bodies": {
+            model.body(b).name: {"pos": vec(data.xpos[b]), "quat": vec(data.xquat[b])} for b in named
+        },
+        "housing_geoms": housing,
+        "housing_other_geoms": housing_other,
+    }
+    if link is not None:
+        link_geoms, link_other = geoms(moving)
+        out["link"] = {
+            "mass": float(model.body_mass[link]),
+            "subtree_mass": float(model.body_subtreemass[link]),
+            "com": vec(model.body_ipos[link]),
+            "inertia": vec(model.body_inertia[link]),
+            "geoms": link_geoms,
+            "other_geoms": link_other,
+        }
+    joints = {}
+    for name in job["joints"]:
+        j = model.joint(name)
+        dof = model.jnt_dofadr[j.id]
+        joints[name] = {
+            "anchor": vec(data.xanchor[j.id]),
+            "axis": vec(data.xaxis[j.id]),
+            "range": vec(model.jnt_range[j.id]),
+            "damping": float(model.dof_damping[dof]),
+            "armature": float(model.dof_armature[dof]),
+            "stiffness": float(model.jnt_stiffness[j.id]),
+            "springref": float(model.qpos_spring[model.jnt_qposadr[j.id]]),
+            "q": float(data.qpos[model.jnt_qposadr[j.id]]),
+        }
+    out["joints"] = joints
+    names = {model.site(i).name for i in range(model.nsite)}
+    out["sites"] = {name: vec(data.site(name).xpos) for name in job["sites"] if name in names}
+    env.close()
+    return out
+
+
+JOBS = {
+    "rewards": rewards_job,
+    "experts": experts_job,
+    "actions": actions_job,
+    "geometry": geometry_job,
+}
 
 
 if __name__ == "__main__":

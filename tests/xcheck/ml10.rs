@@ -1,15 +1,18 @@
 //! The ML10 rows for the seven meta-tasks ML10 adds to ML1's three (reach, push and
-//! pick-place are ML1's rewards and experts, checked in `sawyer.rs`): mpdt's v2 rewards and
+//! pick-place are ML1's rewards and experts, checked in `sawyer.rs`): the fixtures' geometry,
+//! joints, link inertia and sites at reset against Meta-World's compiled model (check 1),
+//! mpdt's v2 rewards and
 //! success tests on Meta-World v3's own transitions of its scripted policies (check 2), mpdt's
 //! task parameter against Meta-World's `_target_pos`, and the scripted experts on both
 //! simulators with the same frozen draws (check 4). The Meta-World side is `metaworld_side.py`.
 
+use physics_envs::robots::fixture::{ColliderSpec, JointKind};
 use physics_envs::tasks::ml1::Outcome;
 use physics_envs::tasks::ml10::{MetaTask, MetaTaskScene, Ml10, TASKS_PER_META_TASK};
 use physics_envs::tasks::ml10_fixture::FixtureState;
 use physics_envs::tasks::ml10_object::{ObjectState, PEG_HEAD_INIT};
 use physics_envs::{Problem, Split};
-use rapier3d::prelude::Vector;
+use rapier3d::prelude::{Pose, Rotation, Vector};
 use serde_json::{Value, json};
 
 use data_gen::experts::metaworld::ScriptedTask;
@@ -232,6 +235,318 @@ pub fn check_experts(report: &mut Report, ml10: &Ml10) {
             env,
             &ours,
             &answer,
+        );
+    }
+}
+
+/// A world-frame bounding box (min, max).
+type Aabb = ([f64; 3], [f64; 3]);
+
+fn aabb_of(v: &Value) -> Aabb {
+    let corner = |c: &Value| {
+        let f = floats(c);
+        [f[0], f[1], f[2]]
+    };
+    (corner(&v["min"]), corner(&v["max"]))
+}
+
+/// The largest coordinate gap between two boxes' corners.
+fn corner_gap(a: &Aabb, b: &Aabb) -> f64 {
+    (0..3)
+        .map(|k| (a.0[k] - b.0[k]).abs().max((a.1[k] - b.1[k]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// The world-frame box of each collider in `colliders`, on a body at `pose`.
+fn collider_boxes(colliders: &[ColliderSpec], pose: Pose) -> Vec<Aabb> {
+    colliders
+        .iter()
+        .map(|c| {
+            let b = c.builder();
+            let aabb = b.shape.compute_aabb(&(pose * b.position));
+            let f = |v: Vector| v.to_array().map(f64::from);
+            (f(aabb.mins), f(aabb.maxs))
+        })
+        .collect()
+}
+
+/// Matches each box of `ours` to the nearest unused one of `theirs` and returns the largest
+/// corner gap of those pairs.
+fn matched_gap(ours: &[Aabb], theirs: &Value) -> f64 {
+    let mut free: Vec<Aabb> = theirs
+        .as_array()
+        .expect("geoms")
+        .iter()
+        .map(aabb_of)
+        .collect();
+    let mut worst = 0.0f64;
+    for b in ours {
+        let Some((i, gap)) = free
+            .iter()
+            .map(|t| corner_gap(b, t))
+            .enumerate()
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+        else {
+            break;
+        };
+        worst = worst.max(gap);
+        free.swap_remove(i);
+    }
+    worst
+}
+
+/// Rows comparing one group of colliders (the housing's or the link's) with MuJoCo's.
+fn geom_rows(report: &mut Report, what: String, ours: &[Aabb], theirs: &Value, other: &Value) {
+    let count = theirs.as_array().expect("geoms").len();
+    report.asserted(
+        "1 model",
+        format!("{what}: collision geoms (mpdt, MuJoCo; MuJoCo's of other shapes: {other})"),
+        ours.len().to_string(),
+        count.to_string(),
+        "equal".into(),
+        ours.len() == count,
+    );
+    report.within(
+        "1 model",
+        format!("{what}: world bounding boxes matched one to one, max corner gap, m"),
+        matched_gap(ours, theirs),
+        0.0,
+        GEOMETRY_TOLERANCE,
+    );
+}
+
+/// Geometry is typed from the XML to 0.1 mm or better.
+const GEOMETRY_TOLERANCE: f64 = 1e-4;
+
+/// Check 1 for ML10's fixtures: where the first test task's reset puts each fixture, in mpdt
+/// and in Meta-World v3's compiled model. The collision geoms' world bounding boxes of the
+/// housing and of the link are matched one to one (each mpdt collider to the nearest unused
+/// MuJoCo geom); the origins of the parts and the link that are MuJoCo bodies, the joint's
+/// world anchor and axis, nominal range, damping, stiffness and spring reference, the link's
+/// mass, centre of mass and principal inertia, and the named sites are compared.
+pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
+    const AT: f64 = GEOMETRY_TOLERANCE;
+    for (m, table) in ml10.tables().iter().enumerate() {
+        let Some(env) = env_name(table.kind) else {
+            continue;
+        };
+        let index = m * TASKS_PER_META_TASK + table.test[0];
+        let Some(fixture) = ml10.fixture_at_reset(index).expect("task exists") else {
+            continue;
+        };
+        let spec = &fixture.spec;
+        let parts: Vec<(&str, Pose)> = spec
+            .part
+            .iter()
+            .map(|p| {
+                let pose = fixture.anchor * Pose::from_translation(Vector::from_array(p.pos));
+                (p.name.as_str(), pose)
+            })
+            .collect();
+        let housing: Vec<Aabb> = spec
+            .part
+            .iter()
+            .zip(&parts)
+            .flat_map(|(p, (_, pose))| collider_boxes(&p.colliders, *pose))
+            .collect();
+        // The link where MuJoCo's reset leaves its joint: a soft limit yields there (the button's
+        // spring holds it 0.46 mm past its range), rapier's hard limit does not, so the geometry
+        // is compared at MuJoCo's coordinate and the two coordinates are reported.
+        let joints: Vec<&String> = spec.link.iter().map(|l| &l.joint.name).collect();
+        let answer_q = |answer: &Value| {
+            joints
+                .first()
+                .map(|j| answer["joints"][j.as_str()]["q"].as_f64().expect("q") as f32)
+        };
+        let link_at = |q_theirs: Option<f32>| {
+            spec.link.as_ref().zip(fixture.link).map(|(l, (pose, q))| {
+                let axis = fixture.anchor.rotation * Vector::from_array(l.joint.axis).normalize();
+                let dq = q_theirs.unwrap_or(q) - q;
+                let moved = match l.joint.kind {
+                    JointKind::Slide => {
+                        Pose::from_parts(pose.translation + axis * dq, pose.rotation)
+                    }
+                    JointKind::Hinge => Pose::from_parts(
+                        pose.translation,
+                        Rotation::from_axis_angle(axis, dq) * pose.rotation,
+                    ),
+                };
+                (l, moved, q)
+            })
+        };
+        let names: Vec<&String> = spec
+            .part
+            .iter()
+            .map(|p| &p.name)
+            .chain(spec.link.iter().map(|l| &l.name))
+            .collect();
+        let site_names: Vec<&String> = spec
+            .sites
+            .keys()
+            .chain(spec.link.iter().flat_map(|l| l.sites.keys()))
+            .collect();
+        let answer = python::metaworld_job(
+            &format!("ml10-{env}-geometry"),
+            &json!({"kind": "geometry", "env": env, "tasks": [&table.draws[table.test[0]]],
+                    "bodies": names, "link": spec.link.as_ref().map(|l| &l.name),
+                    "joints": joints, "sites": site_names}),
+        );
+        let link = link_at(answer_q(&answer));
+        let mut bodies = parts.clone();
+        bodies.extend(link.map(|(l, pose, _)| (l.name.as_str(), pose)));
+        let link_sites = link.into_iter().flat_map(|(l, pose, _)| {
+            l.sites
+                .iter()
+                .map(move |(n, p)| (n, pose * Vector::from_array(*p)))
+        });
+        let sites: Vec<(&String, Vector)> = spec
+            .sites
+            .iter()
+            .map(|(n, p)| (n, fixture.anchor * Vector::from_array(*p)))
+            .chain(link_sites)
+            .collect();
+        let name = format!("ml10 {} (task {index})", table.kind.id());
+        let mut not_bodies = Vec::new();
+        for (body, pose) in &bodies {
+            let Some(theirs) = answer["bodies"].get(*body) else {
+                not_bodies.push(*body);
+                continue;
+            };
+            report.within(
+                "1 model",
+                format!("{name}: body {body} world origin, max coordinate gap, m"),
+                position_error(pose.translation, &floats(&theirs["pos"])),
+                0.0,
+                AT,
+            );
+        }
+        geom_rows(
+            report,
+            format!(
+                "{name}: housing (MuJoCo: the subtree of {} without the link)",
+                answer["root"]
+            ),
+            &housing,
+            &answer["housing_geoms"],
+            &answer["housing_other_geoms"],
+        );
+        if let Some((l, pose, q)) = link {
+            let theirs = &answer["link"];
+            geom_rows(
+                report,
+                format!("{name}: link {} (MuJoCo: its subtree)", l.name),
+                &collider_boxes(&l.colliders, pose),
+                &theirs["geoms"],
+                &theirs["other_geoms"],
+            );
+            let j = &l.joint;
+            let joint = &answer["joints"][&j.name];
+            let axis = (fixture.anchor.rotation * Vector::from_array(j.axis)).normalize();
+            let scalar = |key: &str| joint[key].as_f64().expect("a number");
+            let range = floats(&joint["range"]);
+            report.side_by_side(
+                "1 model",
+                format!(
+                    "{name}: joint {} coordinate at reset (the rows of this link are at MuJoCo's)",
+                    j.name
+                ),
+                num(f64::from(q)),
+                num(scalar("q")),
+            );
+            // MuJoCo's xanchor of a slide joint is where the joint sits at q = 0 (mj_kinematics
+            // computes it before applying the slide); a hinge's stays put.
+            let zero = fixture.anchor * Vector::from_array(l.pos);
+            for (what, ours, reference) in [
+                (
+                    "world anchor (at q = 0), max coordinate gap, m",
+                    position_error(zero, &floats(&joint["anchor"])),
+                    0.0,
+                ),
+                (
+                    "world axis, max coordinate gap",
+                    position_error(axis, &floats(&joint["axis"])),
+                    0.0,
+                ),
+                ("nominal range low", f64::from(j.range[0]), range[0]),
+                ("nominal range high", f64::from(j.range[1]), range[1]),
+                ("damping", f64::from(j.damping), scalar("damping")),
+                (
+                    "armature (not simulated)",
+                    f64::from(j.armature),
+                    scalar("armature"),
+                ),
+                ("stiffness", f64::from(j.stiffness), scalar("stiffness")),
+                (
+                    "spring reference",
+                    f64::from(j.springref),
+                    scalar("springref"),
+                ),
+            ] {
+                report.within(
+                    "1 model",
+                    format!("{name}: joint {} {what}", j.name),
+                    ours,
+                    reference,
+                    AT,
+                );
+            }
+            report.within(
+                "1 model",
+                format!(
+                    "{name}: link {} mass (MuJoCo: the body's; its subtree's {}), kg",
+                    l.name, theirs["subtree_mass"]
+                ),
+                f64::from(l.mass),
+                theirs["mass"].as_f64().expect("mass"),
+                1e-3,
+            );
+            report.within(
+                "1 model",
+                format!(
+                    "{name}: link {} centre of mass in the link frame, max coordinate gap, m",
+                    l.name
+                ),
+                position_error(Vector::from_array(l.com), &floats(&theirs["com"])),
+                0.0,
+                AT,
+            );
+            let mut ours = l.principal_inertia.map(f64::from);
+            let mut reference = floats(&theirs["inertia"]);
+            ours.sort_by(f64::total_cmp);
+            reference.sort_by(f64::total_cmp);
+            let gap = (0..3)
+                .map(|k| (ours[k] - reference[k]).abs() / reference[k].max(1e-12))
+                .fold(0.0, f64::max);
+            report.within(
+                "1 model",
+                format!(
+                    "{name}: link {} principal inertia (sorted), max relative gap",
+                    l.name
+                ),
+                gap,
+                0.0,
+                1e-2,
+            );
+        }
+        let mut derived = Vec::new();
+        for (site, at) in &sites {
+            let Some(theirs) = answer["sites"].get(site.as_str()) else {
+                derived.push(site.as_str());
+                continue;
+            };
+            report.within(
+                "1 model",
+                format!("{name}: site {site} world position, max coordinate gap, m"),
+                position_error(*at, &floats(theirs)),
+                0.0,
+                AT,
+            );
+        }
+        report.side_by_side(
+            "1 model",
+            format!("{name}: mpdt's part names that are no MuJoCo body (geoms of the anchor body) and named points that are no MuJoCo site (offsets the class's Python code adds), not compared one by one"),
+            format!("{not_bodies:?}; {derived:?}"),
+            "—".into(),
         );
     }
 }

@@ -980,7 +980,12 @@ impl SawyerScene {
 
     /// The fixture of an ML10 scene built by [`SawyerModel::build_fixture`].
     pub fn fixture(&self) -> &BuiltFixture {
-        self.fixture.as_ref().expect("a scene built with a fixture")
+        self.built_fixture().expect("a scene built with a fixture")
+    }
+
+    /// The fixture, if the scene has one (articulated or static).
+    pub fn built_fixture(&self) -> Option<&BuiltFixture> {
+        self.fixture.as_ref()
     }
 
     /// The fixture joint's coordinate.

@@ -15,20 +15,21 @@
 
 use std::sync::Arc;
 
-use rapier3d::prelude::Vector;
+use rapier3d::prelude::{Pose, Vector};
 use serde::Deserialize;
 
 use crate::assets::{ML1_TASKS, ML10_TASKS, SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
-use crate::robots::fixture::{SceneParts, load_fixtures};
-use crate::robots::sawyer::{ContactSpring, SawyerModel, SceneParams};
+use crate::robots::fixture::{FixtureSpec, SceneParts, load_fixtures};
+use crate::robots::sawyer::{ContactSpring, SawyerModel, SawyerScene, SceneParams};
 use crate::scene::checked_cameras;
 use crate::tasks::ml1::{Ml1Env, Ml1Kind, RANGE_SLACK, task_draws};
 use crate::tasks::ml10_fixture::{FixtureEnv, FixtureKind};
 use crate::tasks::ml10_object::{ObjectEnv, ObjectKind};
 use crate::{
-    Camera, EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split, Task,
+    Camera, Env, EnvOptions, EpisodeEnd, Problem, ProblemError, ProblemSpec, RewardVariant, Split,
+    Task,
 };
 
 /// Tasks per meta-task.
@@ -383,20 +384,56 @@ impl Ml10 {
 
     /// The un-wrapped environment (no time limit) of task `index`.
     pub fn task_env(&self, index: usize) -> Result<Box<dyn crate::Env>, ProblemError> {
+        Ok(match self.env_of(index)? {
+            TaskEnv::Puck(e) => Box::new(e),
+            TaskEnv::Fixture(e) => Box::new(e),
+            TaskEnv::Object(e) => Box::new(e),
+        })
+    }
+
+    /// Task `index`'s fixture as its reset leaves it (None for a scene without one): what the
+    /// cross-check compares with Meta-World's compiled model.
+    pub fn fixture_at_reset(&self, index: usize) -> Result<Option<FixtureAtReset>, ProblemError> {
+        let at_reset = |scene: &SawyerScene| {
+            scene.built_fixture().map(|f| FixtureAtReset {
+                spec: f.spec().clone(),
+                anchor: f.anchor(),
+                link: f
+                    .spec()
+                    .link
+                    .as_ref()
+                    .map(|_| (scene.fixture_link_pose(), scene.fixture_q())),
+            })
+        };
+        Ok(match self.env_of(index)? {
+            TaskEnv::Puck(_) => None,
+            TaskEnv::Fixture(mut e) => {
+                e.reset(0);
+                at_reset(e.sawyer())
+            }
+            TaskEnv::Object(mut e) => {
+                e.reset(0);
+                at_reset(e.sawyer())
+            }
+        })
+    }
+
+    /// Task `index`'s environment, of the kind its meta-task's scene needs.
+    fn env_of(&self, index: usize) -> Result<TaskEnv, ProblemError> {
         let (kind, k) = self.locate(index)?;
         let m = index / TASKS_PER_META_TASK;
         let table = &self.tables[m];
         let v = &table.draws[k];
         let model = Arc::clone(&self.models[m]);
         let target = Vector::from_array(kind.target(v));
-        let env: Box<dyn crate::Env> = match kind.scene() {
-            MetaTaskScene::Puck(ml1) => Box::new(Ml1Env::new(
+        Ok(match kind.scene() {
+            MetaTaskScene::Puck(ml1) => TaskEnv::Puck(Ml1Env::new(
                 ml1,
                 model,
                 Vector::new(v[0], v[1], v[2]),
                 target,
             )),
-            MetaTaskScene::Fixture(f) => Box::new(FixtureEnv::new(
+            MetaTaskScene::Fixture(f) => TaskEnv::Fixture(FixtureEnv::new(
                 f,
                 model,
                 self.part(&self.parts.fixture, "fixture", f.fixture(), kind)?,
@@ -408,7 +445,7 @@ impl Ml10 {
                     .fixture()
                     .map(|name| self.part(&self.parts.fixture, "fixture", name, kind))
                     .transpose()?;
-                Box::new(ObjectEnv::new(
+                TaskEnv::Object(ObjectEnv::new(
                     o,
                     model,
                     self.part(&self.parts.object, "object", o.object(), kind)?,
@@ -417,9 +454,26 @@ impl Ml10 {
                     target,
                 ))
             }
-        };
-        Ok(env)
+        })
     }
+}
+
+/// One ML10 task's environment.
+enum TaskEnv {
+    Puck(Ml1Env),
+    Fixture(FixtureEnv),
+    Object(ObjectEnv),
+}
+
+/// A fixture where a task's reset puts it.
+#[derive(Debug, Clone)]
+pub struct FixtureAtReset {
+    /// Its description (parts, link, joint, sites).
+    pub spec: FixtureSpec,
+    /// The housing's world pose.
+    pub anchor: Pose,
+    /// The moving link's world pose and joint coordinate, if it has one.
+    pub link: Option<(Pose, f32)>,
 }
 
 impl Ml10 {

@@ -93,7 +93,7 @@ impl FixtureKind {
 
     /// The reset's constant of button-press-topdown: |hole_z − buttonStart_z|.
     fn press_depth(scene: &SawyerScene, target: Vector) -> f32 {
-        (target.z - scene.fixture_site("buttonStart").z).abs()
+        (target.z - scene.fixture_housing_site("buttonStart").z).abs()
     }
 
     /// The v2 reward and success of one step.

@@ -325,7 +325,6 @@ const GEOMETRY_TOLERANCE: f64 = 1e-4;
 /// world anchor and axis, nominal range, damping, stiffness and spring reference, the link's
 /// mass, centre of mass and principal inertia, and the named sites are compared.
 pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
-    const AT: f64 = GEOMETRY_TOLERANCE;
     for (m, table) in ml10.tables().iter().enumerate() {
         let Some(env) = env_name(table.kind) else {
             continue;
@@ -417,7 +416,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
                 format!("{name}: body {body} world origin, max coordinate gap, m"),
                 position_error(pose.translation, &floats(&theirs["pos"])),
                 0.0,
-                AT,
+                GEOMETRY_TOLERANCE,
             );
         }
         geom_rows(
@@ -487,7 +486,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
                     format!("{name}: joint {} {what}", j.name),
                     ours,
                     reference,
-                    AT,
+                    GEOMETRY_TOLERANCE,
                 );
             }
             report.within(
@@ -508,7 +507,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
                 ),
                 position_error(Vector::from_array(l.com), &floats(&theirs["com"])),
                 0.0,
-                AT,
+                GEOMETRY_TOLERANCE,
             );
             let mut ours = l.principal_inertia.map(f64::from);
             let mut reference = floats(&theirs["inertia"]);
@@ -539,7 +538,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
                 format!("{name}: site {site} world position, max coordinate gap, m"),
                 position_error(*at, &floats(theirs)),
                 0.0,
-                AT,
+                GEOMETRY_TOLERANCE,
             );
         }
         report.side_by_side(

@@ -17,9 +17,8 @@ use mpdt::study::{Study, StudyOptions};
 use physics_envs::assets::{HALF_CHEETAH, parse_toml};
 use physics_envs::env::validate_action;
 use physics_envs::robots::articulated::PhysicsParams;
-use physics_envs::scene::checked_cameras;
 use physics_envs::tasks::locomotion::{
-    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step, tasks_from,
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step,
 };
 use physics_envs::{
     Camera, Env, EnvError, EnvOptions, PaperDefaults, Privileged, Problem, ProblemEntry,
@@ -76,25 +75,21 @@ struct CheetahDir {
 impl CheetahDir {
     fn load() -> Result<Self, ProblemError> {
         let file: TaskFile = parse_toml(TASKS)?;
-        let tasks = tasks_from(
-            TASKS.0,
-            file.episode.length,
-            file.task.into_iter().map(|e| TaskEntry {
-                index: e.index,
-                param: e.direction,
-                split: e.split,
-            }),
-        )?;
         let base = LocomotionProblem::load(
             HALF_CHEETAH,
             &LAYOUT,
             SIM_REVISION,
             &(),
-            file.paper.checked(TASKS.0, "paper")?,
-            checked_cameras(TASKS.0, file.camera)?,
+            TASKS.0,
+            file.paper,
+            file.camera,
             file.episode,
             file.physics,
-            tasks,
+            file.task.into_iter().map(|e| TaskEntry {
+                index: e.index,
+                param: e.direction,
+                split: e.split,
+            }),
         )?;
         Ok(Self { base })
     }
@@ -213,12 +208,8 @@ mod tests {
         assert_eq!(test, [-0.75, 0.75]);
 
         let out = tempfile::tempdir().unwrap();
-        let options = StudyOptions {
-            preset: "smoke".into(),
-            seeds: Some(vec![1]),
-            methods: Some(vec![Method::TaskLearnedDt, Method::TaskDt]),
-            ..StudyOptions::new(ID, out.path())
-        };
+        let options =
+            StudyOptions::smoke(ID, out.path(), vec![Method::TaskLearnedDt, Method::TaskDt]);
         Study::new(options).unwrap().run_all().unwrap();
         let results = StudyResults::load(&out.path().join("results.json")).unwrap();
         let problem = &results.problems[0];

@@ -68,12 +68,8 @@ mod tests {
         );
         let method = register().unwrap();
         let out = tempfile::tempdir().unwrap();
-        let options = StudyOptions {
-            preset: "smoke".into(),
-            seeds: Some(vec![1]),
-            methods: Some(vec![method, Method::TaskLearnedDt]),
-            ..StudyOptions::new("maze2d", out.path())
-        };
+        let options =
+            StudyOptions::smoke("maze2d", out.path(), vec![method, Method::TaskLearnedDt]);
         Study::new(options).unwrap().run_all().unwrap();
         let results = StudyResults::load(&out.path().join("results.json")).unwrap();
         let unseen = &results.problems[0].unseen;

@@ -86,6 +86,17 @@ impl StudyOptions {
             out: out.into(),
         }
     }
+
+    /// `methods` compared on `problem` at the smoke budget with seed 1 only: the quickest
+    /// study that runs every stage, for a test of a new problem or method.
+    pub fn smoke(problem: &str, out: impl Into<PathBuf>, methods: Vec<Method>) -> Self {
+        Self {
+            preset: Preset::smoke().name.to_string(),
+            seeds: Some(vec![1]),
+            methods: Some(methods),
+            ..Self::new(problem, out)
+        }
+    }
 }
 
 /// A study's settings, resolved from its options.

@@ -19,9 +19,8 @@ use crate::paper_defaults::PaperDefaults;
 use crate::assets::{ANT, ANT_DIR_TASKS, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
-    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step, tasks_from,
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step,
 };
 use crate::{
     Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
@@ -89,25 +88,21 @@ impl AntDir {
     /// Loads the embedded robot and task list.
     pub fn load() -> Result<Self, ProblemError> {
         let file: TaskFile = parse_toml(ANT_DIR_TASKS)?;
-        let tasks = tasks_from(
-            ANT_DIR_TASKS.0,
-            file.episode.length,
-            file.task.into_iter().map(|e| TaskEntry {
-                index: e.index,
-                param: e.theta,
-                split: e.split,
-            }),
-        )?;
         let base = LocomotionProblem::load(
             ANT,
             &LAYOUT,
             SIM_REVISION,
             &file.health,
-            file.paper.checked(ANT_DIR_TASKS.0, "paper")?,
-            checked_cameras(ANT_DIR_TASKS.0, file.camera)?,
+            ANT_DIR_TASKS.0,
+            file.paper,
+            file.camera,
             file.episode,
             file.physics,
-            tasks,
+            file.task.into_iter().map(|e| TaskEntry {
+                index: e.index,
+                param: e.theta,
+                split: e.split,
+            }),
         )?;
         Ok(Self {
             base,

@@ -19,9 +19,8 @@ use crate::paper_defaults::PaperDefaults;
 use crate::assets::{CHEETAH_VEL_TASKS, HALF_CHEETAH, parse_toml};
 use crate::env::validate_action;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
-use crate::scene::checked_cameras;
 use crate::tasks::locomotion::{
-    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step, tasks_from,
+    EpisodeParams, Layout, Locomotion, LocomotionProblem, TaskEntry, locomotion_step,
 };
 use crate::{
     Camera, Env, EnvError, EnvOptions, Privileged, Problem, ProblemError, ProblemSpec, Scene,
@@ -81,25 +80,21 @@ impl CheetahVel {
     /// Loads the embedded robot and task list.
     pub fn load() -> Result<Self, ProblemError> {
         let file: TaskFile = parse_toml(CHEETAH_VEL_TASKS)?;
-        let tasks = tasks_from(
-            CHEETAH_VEL_TASKS.0,
-            file.episode.length,
-            file.task.into_iter().map(|e| TaskEntry {
-                index: e.index,
-                param: e.velocity,
-                split: e.split,
-            }),
-        )?;
         let base = LocomotionProblem::load(
             HALF_CHEETAH,
             &LAYOUT,
             SIM_REVISION,
             &(),
-            file.paper.checked(CHEETAH_VEL_TASKS.0, "paper")?,
-            checked_cameras(CHEETAH_VEL_TASKS.0, file.camera)?,
+            CHEETAH_VEL_TASKS.0,
+            file.paper,
+            file.camera,
             file.episode,
             file.physics,
-            tasks,
+            file.task.into_iter().map(|e| TaskEntry {
+                index: e.index,
+                param: e.velocity,
+                split: e.split,
+            }),
         )?;
         Ok(Self { base })
     }

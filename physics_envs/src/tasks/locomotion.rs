@@ -14,6 +14,7 @@ use crate::obs_bounds::ObsBounds;
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
 use crate::robots::articulated::{ArticulatedModel, Articulation, PhysicsParams};
+use crate::scene::checked_cameras;
 use crate::{
     Camera, Env, EnvOptions, EpisodeEnd, Fault, Privileged, ProblemError, ProblemSpec,
     RewardVariant, Split, Step, Task,
@@ -98,21 +99,26 @@ pub struct LocomotionProblem {
 }
 
 impl LocomotionProblem {
-    /// Parses the robot, checks it against `layout` and builds the problem's spec; its physics
-    /// revision covers simulator code revision `sim_revision`, the robot, the episode and physics
-    /// settings and `extra` (the family's own settings).
+    /// Parses the robot, checks it against `layout`, checks the task file `file`'s `[paper]`,
+    /// `[[camera]]` and task entries, and builds the problem's spec; its physics revision covers
+    /// simulator code revision `sim_revision`, the robot, the episode and physics settings and
+    /// `extra` (the family's own settings).
     #[allow(clippy::too_many_arguments)]
     pub fn load(
         robot: (&str, &str),
         layout: &Layout,
         sim_revision: u32,
         extra: &dyn Debug,
+        file: &str,
         paper: PaperDefaults,
         cameras: Vec<Camera>,
         episode: EpisodeParams,
         physics: PhysicsParams,
-        tasks: Vec<Task>,
+        entries: impl IntoIterator<Item = TaskEntry>,
     ) -> Result<Self, ProblemError> {
+        let paper = paper.checked(file, "paper")?;
+        let cameras = checked_cameras(file, cameras)?;
+        let tasks = tasks_from(file, episode.length, entries)?;
         let revision = physics_revision(
             layout.id,
             sim_revision,

@@ -36,8 +36,11 @@ def spec(problem):
 
 
 def _spaces(s):
-    """Observations are unbounded reals; actions lie in [-1, 1] on every problem."""
-    obs = gym.spaces.Box(-np.inf, np.inf, shape=(s["obs_dim"],), dtype=np.float32)
+    """Observations in the bounds the source env declares (Meta-World's hand box, gripper in
+    [-1, 1] and the hidden goal's zeros; unbounded elsewhere); actions in [-1, 1] everywhere."""
+    low = np.asarray(s["obs_low"], dtype=np.float32)
+    high = np.asarray(s["obs_high"], dtype=np.float32)
+    obs = gym.spaces.Box(low, high, dtype=np.float32)
     act = gym.spaces.Box(-1.0, 1.0, shape=(s["act_dim"],), dtype=np.float32)
     return obs, act
 
@@ -54,6 +57,7 @@ class MpdtEnv(gym.Env):
         self.spec_dict = spec(problem)
         self._raw = _mpdt.RawEnv(problem, task)
         self.observation_space, self.action_space = _spaces(self.spec_dict)
+        self._action_shape = self.action_space.shape
         self.task_param = np.asarray(self.spec_dict["tasks"][task]["param"], dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -64,9 +68,16 @@ class MpdtEnv(gym.Env):
         return obs, {"task": self.task, "task_param": self.task_param.copy()}
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float32).reshape(self.action_space.shape)
-        obs, reward, terminated, truncated, info = self._raw.step(action)
-        return obs, float(reward), bool(terminated), bool(truncated), info
+        """(obs, reward, terminated, truncated, info) as the Rust env returns them (a Python
+        float and bools already); an action that is not a float32 array of the action's shape
+        is converted first."""
+        if not (
+            type(action) is np.ndarray
+            and action.dtype == np.float32
+            and action.shape == self._action_shape
+        ):
+            action = np.asarray(action, dtype=np.float32).reshape(self._action_shape)
+        return self._raw.step(action)
 
     def render(self):
         """The frame as an RGB array [height, width, 3] (None without a render mode)."""

@@ -28,8 +28,9 @@ fn problem_ids() -> Vec<&'static str> {
     physics_envs::problem_ids()
 }
 
-/// A problem's spec as a dict: id, name, obs_dim, act_dim, task_dim, episode_len, and per task
-/// its index, param, split and episode_len.
+/// A problem's spec as a dict: id, name, obs_dim, obs_low and obs_high (the declared bounds,
+/// ±inf where there are none), act_dim, task_dim, episode_len, and per task its index, param,
+/// split and episode_len.
 #[pyfunction]
 fn spec<'py>(py: Python<'py>, problem: &str) -> PyResult<Bound<'py, PyDict>> {
     let p = load(problem)?;
@@ -38,6 +39,8 @@ fn spec<'py>(py: Python<'py>, problem: &str) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("id", &s.id)?;
     d.set_item("name", &s.name)?;
     d.set_item("obs_dim", s.obs_dim)?;
+    d.set_item("obs_low", s.obs_bounds.low.clone())?;
+    d.set_item("obs_high", s.obs_bounds.high.clone())?;
     d.set_item("act_dim", s.act_dim)?;
     d.set_item("task_dim", s.task_dim)?;
     d.set_item("episode_len", s.episode_len)?;
@@ -107,7 +110,9 @@ impl RawEnv {
         bool,
         Bound<'py, PyDict>,
     )> {
-        let step = self.env.step(action.as_slice()?).map_err(value_error)?;
+        // Any stride: a strided view of an action array is read as it is.
+        let action: Vec<f32> = action.as_array().iter().copied().collect();
+        let step = self.env.step(&action).map_err(value_error)?;
         let truncated = step.truncated || step.fault.is_some();
         let info = info(py, &step)?;
         Ok((

@@ -24,6 +24,39 @@ def test_every_problem_passes_gymnasiums_env_checker(problem):
     assert frame.std() > 0, "a frame with something drawn on it"
 
 
+@pytest.mark.parametrize("problem", ["ml1-pick-place", "ml10", "maze2d"])
+def test_observations_stay_in_the_declared_space(problem):
+    env = mpdt.make(problem, task=len(mpdt.spec(problem)["tasks"]) - 1)
+    space = env.observation_space
+    if problem.startswith("ml"):
+        # Meta-World's SawyerXYZEnv: hand box, gripper in [-1, 1], the hidden goal's zeros
+        np.testing.assert_array_equal(space.low[:4], np.float32([-0.525, 0.348, -0.0525, -1]))
+        np.testing.assert_array_equal(space.high[18:22], np.float32([0.525, 1.025, 0.7, 1]))
+        assert (space.low[36:] == 0).all() and (space.high[36:] == 0).all()
+        assert np.isinf(space.low[4:18]).all()
+    else:
+        assert np.isinf(space.low).all() and np.isinf(space.high).all()
+    obs, _ = env.reset(seed=5)
+    env.action_space.seed(5)
+    for _ in range(200):
+        assert space.contains(obs), obs
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+
+
+def test_actions_of_any_layout_step_alike():
+    envs = [mpdt.make("maze2d", task=2) for _ in range(3)]
+    for env in envs:
+        env.reset(seed=4)
+    strided = np.array([0.3, 9.0, -0.7, 9.0], np.float32)[::2]  # a view with stride 2
+    outs = [envs[0].step(strided), envs[1].step([0.3, -0.7]), envs[2].step(np.float64([0.3, -0.7]))]
+    for out in outs[1:]:
+        np.testing.assert_array_equal(outs[0][0], out[0])
+        assert outs[0][1:4] == out[1:4]
+    assert type(outs[0][1]) is float and type(outs[0][2]) is bool
+
+
 def test_a_task_runs_as_the_rust_env_and_ends_with_its_flags():
     s = mpdt.spec("ml1-push")
     assert s["act_dim"] == 4 and len(s["tasks"]) == 50

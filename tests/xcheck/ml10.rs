@@ -6,13 +6,13 @@
 //! task parameter against Meta-World's `_target_pos`, and the scripted experts on both
 //! simulators with the same frozen draws (check 4). The Meta-World side is `metaworld_side.py`.
 
-use physics_envs::robots::fixture::{ColliderSpec, JointKind};
+use physics_envs::robots::fixture::ColliderSpec;
 use physics_envs::tasks::ml1::Outcome;
 use physics_envs::tasks::ml10::{MetaTask, MetaTaskScene, Ml10, TASKS_PER_META_TASK};
 use physics_envs::tasks::ml10_fixture::FixtureState;
 use physics_envs::tasks::ml10_object::{ObjectState, PEG_HEAD_INIT};
 use physics_envs::{Problem, Split};
-use rapier3d::prelude::{Pose, Rotation, Vector};
+use rapier3d::prelude::{Pose, Vector};
 use serde_json::{Value, json};
 
 use data_gen::experts::metaworld::ScriptedTask;
@@ -333,12 +333,12 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
         let Some(fixture) = ml10.fixture_at_reset(index).expect("task exists") else {
             continue;
         };
-        let spec = &fixture.spec;
+        let (spec, anchor) = (fixture.fixture.spec(), fixture.fixture.anchor());
         let parts: Vec<(&str, Pose)> = spec
             .part
             .iter()
             .map(|p| {
-                let pose = fixture.anchor * Pose::from_translation(Vector::from_array(p.pos));
+                let pose = anchor * Pose::from_translation(Vector::from_array(p.pos));
                 (p.name.as_str(), pose)
             })
             .collect();
@@ -348,31 +348,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
             .zip(&parts)
             .flat_map(|(p, (_, pose))| collider_boxes(&p.colliders, *pose))
             .collect();
-        // The link where MuJoCo's reset leaves its joint: a soft limit yields there (the button's
-        // spring holds it 0.46 mm past its range), rapier's hard limit does not, so the geometry
-        // is compared at MuJoCo's coordinate and the two coordinates are reported.
         let joints: Vec<&String> = spec.link.iter().map(|l| &l.joint.name).collect();
-        let answer_q = |answer: &Value| {
-            joints
-                .first()
-                .map(|j| answer["joints"][j.as_str()]["q"].as_f64().expect("q") as f32)
-        };
-        let link_at = |q_theirs: Option<f32>| {
-            spec.link.as_ref().zip(fixture.link).map(|(l, (pose, q))| {
-                let axis = fixture.anchor.rotation * Vector::from_array(l.joint.axis).normalize();
-                let dq = q_theirs.unwrap_or(q) - q;
-                let moved = match l.joint.kind {
-                    JointKind::Slide => {
-                        Pose::from_parts(pose.translation + axis * dq, pose.rotation)
-                    }
-                    JointKind::Hinge => Pose::from_parts(
-                        pose.translation,
-                        Rotation::from_axis_angle(axis, dq) * pose.rotation,
-                    ),
-                };
-                (l, moved, q)
-            })
-        };
         let names: Vec<&String> = spec
             .part
             .iter()
@@ -390,7 +366,13 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
                     "bodies": names, "link": spec.link.as_ref().map(|l| &l.name),
                     "joints": joints, "sites": site_names}),
         );
-        let link = link_at(answer_q(&answer));
+        // The link where MuJoCo's reset leaves its joint: a soft limit yields there (the button's
+        // spring holds it 0.46 mm past its range), rapier's hard limit does not, so the geometry
+        // is compared at MuJoCo's coordinate and the two coordinates are reported.
+        let link = spec.link.as_ref().zip(fixture.q).map(|(l, q)| {
+            let theirs = answer["joints"][&l.joint.name]["q"].as_f64().expect("q") as f32;
+            (l, fixture.fixture.pose_at(theirs), q)
+        });
         let mut bodies = parts.clone();
         bodies.extend(link.map(|(l, pose, _)| (l.name.as_str(), pose)));
         let link_sites = link.into_iter().flat_map(|(l, pose, _)| {
@@ -401,7 +383,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
         let sites: Vec<(&String, Vector)> = spec
             .sites
             .iter()
-            .map(|(n, p)| (n, fixture.anchor * Vector::from_array(*p)))
+            .map(|(n, p)| (n, anchor * Vector::from_array(*p)))
             .chain(link_sites)
             .collect();
         let name = format!("ml10 {} (task {index})", table.kind.id());
@@ -440,7 +422,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
             );
             let j = &l.joint;
             let joint = &answer["joints"][&j.name];
-            let axis = (fixture.anchor.rotation * Vector::from_array(j.axis)).normalize();
+            let axis = fixture.fixture.world_axis();
             let scalar = |key: &str| joint[key].as_f64().expect("a number");
             let range = floats(&joint["range"]);
             report.side_by_side(
@@ -454,7 +436,7 @@ pub fn check_geometry(report: &mut Report, ml10: &Ml10) {
             );
             // MuJoCo's xanchor of a slide joint is where the joint sits at q = 0 (mj_kinematics
             // computes it before applying the slide); a hinge's stays put.
-            let zero = fixture.anchor * Vector::from_array(l.pos);
+            let zero = fixture.fixture.pose_at(0.0).translation;
             for (what, ours, reference) in [
                 (
                     "world anchor (at q = 0), max coordinate gap, m",

@@ -402,12 +402,12 @@ impl BuiltFixture {
     }
 
     /// The joint axis in the world frame.
-    fn world_axis(&self) -> Vector {
+    pub fn world_axis(&self) -> Vector {
         self.anchor.rotation * vec3(self.moving().1.joint.axis).normalize()
     }
 
-    /// The link's world pose at joint coordinate `q`.
-    fn pose_at(&self, q: f32) -> Pose {
+    /// The link's world pose at joint coordinate `q` (the joint's kinematics alone).
+    pub fn pose_at(&self, q: f32) -> Pose {
         let origin = self.anchor * Pose::from_translation(vec3(self.moving().1.pos));
         match self.moving().1.joint.kind {
             JointKind::Slide => {

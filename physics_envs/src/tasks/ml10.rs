@@ -15,13 +15,13 @@
 
 use std::sync::Arc;
 
-use rapier3d::prelude::{Pose, Vector};
+use rapier3d::prelude::Vector;
 use serde::Deserialize;
 
 use crate::assets::{ML1_TASKS, ML10_TASKS, SAWYER_SCENE, SAWYER_URDF, parse_toml};
 use crate::paper_defaults::PaperDefaults;
 use crate::revision::physics_revision;
-use crate::robots::fixture::{FixtureSpec, SceneParts, load_fixtures};
+use crate::robots::fixture::{BuiltFixture, SceneParts, load_fixtures};
 use crate::robots::sawyer::{ContactSpring, SawyerModel, SawyerScene, SceneParams};
 use crate::scene::checked_cameras;
 use crate::tasks::ml1::{Ml1Env, Ml1Kind, RANGE_SLACK, task_draws};
@@ -396,13 +396,8 @@ impl Ml10 {
     pub fn fixture_at_reset(&self, index: usize) -> Result<Option<FixtureAtReset>, ProblemError> {
         let at_reset = |scene: &SawyerScene| {
             scene.built_fixture().map(|f| FixtureAtReset {
-                spec: f.spec().clone(),
-                anchor: f.anchor(),
-                link: f
-                    .spec()
-                    .link
-                    .as_ref()
-                    .map(|_| (scene.fixture_link_pose(), scene.fixture_q())),
+                fixture: f.clone(),
+                q: f.spec().link.as_ref().map(|_| scene.fixture_q()),
             })
         };
         Ok(match self.env_of(index)? {
@@ -468,12 +463,10 @@ enum TaskEnv {
 /// A fixture where a task's reset puts it.
 #[derive(Debug, Clone)]
 pub struct FixtureAtReset {
-    /// Its description (parts, link, joint, sites).
-    pub spec: FixtureSpec,
-    /// The housing's world pose.
-    pub anchor: Pose,
-    /// The moving link's world pose and joint coordinate, if it has one.
-    pub link: Option<(Pose, f32)>,
+    /// The fixture: its description, anchor and joint kinematics.
+    pub fixture: BuiltFixture,
+    /// The joint coordinate the reset left, if it has a link.
+    pub q: Option<f32>,
 }
 
 impl Ml10 {

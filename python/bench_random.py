@@ -4,7 +4,8 @@ loop in Rust, one environment, for every problem (or those named):
     python python/bench_random.py [--steps 5000] [PROBLEM...]
 
 Two Python loops: actions from `env.action_space.sample()` (Gymnasium's sampler; its own cost
-per call is reported too) and from one numpy generator call per step; and the vectorised env
+per call is reported too) and from one numpy generator call per step (its own cost too); the
+binding's raw step over pre-drawn actions, the floor of any Python loop; and the vectorised env
 (16 envs, fixed random actions) in env-steps per second.
 """
 
@@ -46,6 +47,28 @@ def sample_microseconds(problem, calls):
     return (time.perf_counter() - start) / calls * 1e6
 
 
+def numpy_draw_microseconds(problem, calls):
+    shape = mpdt.make(problem, task=0).action_space.shape
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    for _ in range(calls):
+        rng.uniform(-1.0, 1.0, shape).astype(np.float32)
+    return (time.perf_counter() - start) / calls * 1e6
+
+
+def raw_steps_per_second(problem, steps):
+    raw = _mpdt.RawEnv(problem, 0)
+    raw.reset(0)
+    act_dim = mpdt.spec(problem)["act_dim"]
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, act_dim)).astype(np.float32)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = raw.step(a)
+        if terminated or truncated:
+            raw.reset(1)
+    return steps / (time.perf_counter() - start)
+
+
 def vec_env_steps_per_second(problem, steps, n=16):
     vec = mpdt.make_vec(problem, range(n))
     vec.reset(seed=0)
@@ -72,6 +95,8 @@ def main():
                           "ratio_gymnasium_sample": round(gym_sampled / rust, 3),
                           "ratio_numpy_draw": round(numpy_drawn / rust, 3),
                           "gymnasium_sample_us": round(sample_microseconds(p, args.steps), 1),
+                          "numpy_draw_us": round(numpy_draw_microseconds(p, args.steps), 2),
+                          "raw_predrawn_steps_per_s": round(raw_steps_per_second(p, args.steps)),
                           "vec16_env_steps_per_s": round(vec_env_steps_per_second(
                               p, max(args.steps // 16, 1)))}))
 

@@ -110,9 +110,12 @@ impl RawEnv {
         bool,
         Bound<'py, PyDict>,
     )> {
-        // Any stride: a strided view of an action array is read as it is.
-        let action: Vec<f32> = action.as_array().iter().copied().collect();
-        let step = self.env.step(&action).map_err(value_error)?;
+        // A contiguous action is read in place; a strided view is copied first.
+        let step = match action.as_slice() {
+            Ok(contiguous) => self.env.step(contiguous),
+            Err(_) => self.env.step(&action.as_array().to_vec()),
+        }
+        .map_err(value_error)?;
         let truncated = step.truncated || step.fault.is_some();
         let info = info(py, &step)?;
         Ok((

@@ -94,9 +94,8 @@ impl Scene {
     /// Every collider of `world` (compounds taken apart), each marked by `part_of` its body
     /// (`None` for a collider without one).
     ///
-    /// Static scenery is meshed again on every call: that costs 7–33 µs a frame (maze2d,
-    /// cheetah-vel, ML1, ML10), against 0.8–2.1 ms for drawing the frame, so caching it is not
-    /// worth a second code path.
+    /// Static scenery (a maze's walls, the Sawyer's table and walls) is meshed again on every
+    /// call: a few boxes, cheap beside drawing the frame, so it is not cached.
     pub fn of_world(
         world: &PhysicsWorld,
         part_of: impl Fn(Option<RigidBodyHandle>) -> Part,

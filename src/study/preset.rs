@@ -11,7 +11,7 @@ use serde::Serialize;
 /// The budget of a study run, for all methods alike.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Preset {
-    /// Name (`quick` or `paper`).
+    /// Name (one of [`Preset::NAMES`]).
     pub name: &'static str,
     /// Expert episodes per task in the dataset (`None`: the paper's, per problem).
     pub gen_episodes: Option<usize>,
@@ -92,6 +92,32 @@ impl Preset {
         }
     }
 
+    /// The paper's model and protocol on one seed with a long schedule and frequent learning
+    /// curves, run once to choose the `standard` preset's step count where every method's
+    /// curve has flattened. As the paper: H = 128, 3 layers, the
+    /// paper-size data, 20 final evaluation episodes per task; cut: 200 iterations × 10 steps
+    /// (2000 steps instead of 60 000, so 333 warm-up steps) and curves every 20 iterations with
+    /// 10 episodes per task instead of every 500 with 20. On two cores a maze2d step of the
+    /// paper's model costs about 1.5 s, so the pilot's 2000 steps are about twice what the
+    /// `standard` preset's eight-hour budget can give each of its 15 runs.
+    pub fn pilot() -> Self {
+        Self {
+            name: "pilot",
+            gen_episodes: None,
+            sac_rollouts: true,
+            iterations: Some(200),
+            steps_per_iter: 10,
+            batch_per_task: 16,
+            hidden: 128,
+            layers: 3,
+            eval_every: 20,
+            curve_episodes: 10,
+            test_episodes: 20,
+            train_episodes: 20,
+            seeds: vec![1],
+        }
+    }
+
     /// The smallest budget that still runs every stage: for the end-to-end test, not for
     /// conclusions (3 episodes per task, 4 iterations of 2 steps of 2 segments per task,
     /// H = 32, 1 layer, 1–2 evaluation episodes).
@@ -114,13 +140,14 @@ impl Preset {
     }
 
     /// The presets' names, as `--preset` takes them.
-    pub const NAMES: [&str; 3] = ["quick", "paper", "smoke"];
+    pub const NAMES: [&str; 4] = ["quick", "pilot", "paper", "smoke"];
 
     /// Looks a preset up by name.
     pub fn named(name: &str) -> anyhow::Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
             "quick" => Ok(Self::quick()),
+            "pilot" => Ok(Self::pilot()),
             "smoke" => Ok(Self::smoke()),
             other => anyhow::bail!(
                 "unknown preset '{other}' (known: {})",

@@ -47,7 +47,8 @@ pub struct StudyOptions {
     /// Problem id.
     #[arg(long = "env", value_parser = super::problem_id_parser())]
     pub env: String,
-    /// quick (minutes), paper (the paper's protocol) or smoke (the end-to-end test's budget).
+    /// quick (minutes), pilot (the paper's model on one seed with dense learning curves, to
+    /// choose a step count), paper (the paper's protocol) or smoke (the end-to-end test's budget).
     #[arg(long, default_value = "quick", value_parser = Preset::NAMES)]
     pub preset: String,
     /// Training seeds, comma separated (default: the preset's).

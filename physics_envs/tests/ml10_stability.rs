@@ -24,7 +24,8 @@ fn steps() -> usize {
 /// this catches a link that escapes its joint, which moves it much further. The arm's weld is a
 /// hard constraint and rapier's limits engage only once crossed, so a slamming hand pushes the
 /// door past its stop: measured over these 5 010 steps, 0.062 rad past the enforced 0.04
-/// (0.22 in 100 000 steps), the drawer 7 mm, the others none. MuJoCo's soft limits give way
+/// (0.23 in 100 000 steps, so the long run fails here), the drawer 1 mm (53 mm), the button
+/// 1.1 mm (1.1 mm), the window none (1.1 mm), the others none. MuJoCo's soft limits give way
 /// less on the door: with Meta-World 3.1.1 under the same uniform-random actions
 /// (`scripts/metaworld_fixture_overshoot.py`) the door closes 0.008 rad past 0 in 5 010 steps
 /// (0.055 in 100 000) and the drawer opens 36 mm (42 mm) past its nominal end. The door's

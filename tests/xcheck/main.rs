@@ -884,6 +884,17 @@ fn fixture_geometry_matches_metaworld() {
     assert_passed(&report);
 }
 
+/// Check 4 for ML10 alone (both engines' scripted experts on the seven added meta-tasks), for a
+/// quick run after a change of ML10's physics:
+/// `cargo test --features xcheck --test xcheck ml10_experts`.
+#[test]
+fn ml10_experts_match_metaworld() {
+    let mut report = Report::default();
+    ml10::check_experts(&mut report, &Ml10::load().unwrap());
+    eprintln!("{}", report.markdown());
+    assert_passed(&report);
+}
+
 /// Check 7 alone (python/mpdt_torch.py against mpdt's policy), for a quick run:
 /// `cargo test --features xcheck --test xcheck torch_policy`.
 #[test]

@@ -270,6 +270,8 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
         "### Comparison on Maze2D",
         "## Performance improvement on unseen tasks",
         "## Performance on seen (training) tasks",
+        // two curve points per smoke run: too few for the plateau rule, which says so
+        "| success rate | curve flat from iteration | paper |",
     ] {
         assert!(text.contains(heading), "{heading}:\n{text}");
     }

@@ -139,22 +139,49 @@ fn cell(values: Option<&Vec<f32>>) -> String {
 /// One problem's unseen-task details: per method the final score, the mean of the last
 /// evaluations during training, the success rate and the paper's score; then per task.
 fn unseen_details(out: &mut String, p: &ProblemScores) {
+    let flat = !p.unseen_flat.is_empty();
     writeln!(
         out,
         "\n## {}: unseen tasks in detail\n\n| Method | final score | mean of the last {LAST_EVALS} \
-         evaluations | success rate | paper |\n|:---|---:|---:|---:|---:|",
-        p.name
+         evaluations | success rate |{} paper |\n|:---|---:|---:|---:|{}---:|",
+        p.name,
+        if flat {
+            " curve flat from iteration |"
+        } else {
+            ""
+        },
+        if flat { "---:|" } else { "" },
     )
     .expect("writing to a String");
     for m in Method::all().iter().filter(|m| p.unseen.contains_key(m)) {
         let paper = paper_score(&p.id, Split::Test, *m).map_or_else(|| "–".into(), |s| s.cell());
+        let flat_cell = match p.unseen_flat.get(m) {
+            Some(seeds) if flat => {
+                let cells: Vec<String> = seeds.iter().map(|f| f.cell()).collect();
+                format!(" {} |", cells.join(", "))
+            }
+            _ if flat => " – |".to_string(),
+            _ => String::new(),
+        };
         writeln!(
             out,
-            "| {} | {} | {} | {} | {paper} |",
+            "| {} | {} | {} | {} |{flat_cell} {paper} |",
             m.display_name(),
             cell(p.unseen.get(m)),
             cell(p.unseen_last.get(m)),
             cell(p.unseen_success.get(m)),
+        )
+        .expect("writing to a String");
+    }
+    if flat {
+        writeln!(
+            out,
+            "\n*Curve flat from*, per seed: the learning curve's plateau is its last half (level: \
+             their mean, noise: their std); a curve whose plateau half still trends (least-squares \
+             slope beyond two standard errors) is *rising* or *falling*; otherwise it is flat \
+             from the end of the first window of three evaluations after which every window's \
+             mean lies within the noise of the level (*unsettled* if a window inside the plateau \
+             half does not; `eval::plateau`)."
         )
         .expect("writing to a String");
     }

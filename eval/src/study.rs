@@ -12,7 +12,7 @@ use physics_envs::Split;
 use serde::{Deserialize, Serialize};
 
 use crate::io::{load_json, save_json};
-use crate::{AblationTable, Curve, EvalError, EvalResults, MeanStd, Method};
+use crate::{AblationTable, Curve, EvalError, EvalResults, Flatness, MeanStd, Method};
 
 /// Serde for `key → per-seed scores` maps, written with their mean and std.
 mod cells {
@@ -105,6 +105,10 @@ pub struct ProblemScores {
     /// the learning curve, steadier than the final evaluation alone.
     #[serde(with = "cells", default)]
     pub unseen_last: BTreeMap<Method, Vec<f32>>,
+    /// Unseen tasks: method → per-seed [`Flatness`] of the learning curve (where it flattens,
+    /// by the rule a pilot's step count is read with).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub unseen_flat: BTreeMap<Method, Vec<Flatness>>,
     /// Unseen tasks one by one, by task index.
     #[serde(default)]
     pub unseen_tasks: BTreeMap<usize, TaskScores>,
@@ -173,11 +177,15 @@ impl ProblemScores {
     }
 
     /// Adds one seed's unseen-task learning curve: the mean of its last [`LAST_EVALS`]
-    /// points (all of them if it has fewer); an empty curve adds nothing.
+    /// points (all of them if it has fewer) and where it flattens; an empty curve adds nothing.
     pub fn add_curve(&mut self, method: Method, curve: &Curve) {
         let tail = &curve.scores[curve.scores.len().saturating_sub(LAST_EVALS)..];
         if let Some(last) = MeanStd::of(tail) {
             self.unseen_last.entry(method).or_default().push(last.mean);
+            self.unseen_flat
+                .entry(method)
+                .or_default()
+                .push(Flatness::of(curve));
         }
     }
 

@@ -7,6 +7,7 @@
 
 use crate::adamw::{AdamW, AdamWConfig, clip_grad_norm};
 use crate::config::{ModelConfig, PromptKind};
+use crate::cpu::CpuFeatures;
 use crate::decision_transformer::{DecisionTransformer, Mode};
 use crate::synthetic::synthetic_batch;
 use crate::workspace::Workspace;
@@ -36,6 +37,12 @@ pub struct BenchRecord {
     pub tokens_per_sec: f64,
     /// Analytic GFLOP/s at the median.
     pub gflops: f64,
+    /// Arithmetic of the products: `f32` (the only precision so far).
+    pub precision: String,
+    /// The GEMM kernel that ran: `faer-f32`.
+    pub kernel: String,
+    /// The CPU's matrix-arithmetic features ([`CpuFeatures::names`]).
+    pub cpu: String,
 }
 
 /// Analytic forward FLOPs, as `torch_dt_bench.py::fwd_flops`.
@@ -121,6 +128,9 @@ fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64
         ms_min: min * 1e3,
         tokens_per_sec: (rows * cfg.seq_len()) as f64 / med,
         gflops: flops / med / 1e9,
+        precision: "f32".into(),
+        kernel: "faer-f32".into(),
+        cpu: CpuFeatures::detect().names(),
     }
 }
 

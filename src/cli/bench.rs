@@ -147,6 +147,12 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
 }
 
 fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
+    if !args.json {
+        println!(
+            "CPU features: {}; kernel faer-f32, precision f32",
+            model::CpuFeatures::detect().names()
+        );
+    }
     for record in model::bench_suite(args.threads) {
         if args.json {
             println!("{}", serde_json::to_string(&record)?);

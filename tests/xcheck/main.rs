@@ -874,14 +874,20 @@ fn xcheck_report() {
     assert_passed(&report);
 }
 
+/// Runs some of the checks into a report of their own, prints it and fails if a row is out of
+/// tolerance: the quick runs below, which write no `report.md`.
+fn run_alone(checks: impl FnOnce(&mut Report)) {
+    let mut report = Report::default();
+    checks(&mut report);
+    eprintln!("{}", report.markdown());
+    assert_passed(&report);
+}
+
 /// ML10's fixture geometry alone (part of check 1), for a quick run:
 /// `cargo test --features xcheck --test xcheck fixture_geometry`.
 #[test]
 fn fixture_geometry_matches_metaworld() {
-    let mut report = Report::default();
-    ml10::check_geometry(&mut report, &Ml10::load().unwrap());
-    eprintln!("{}", report.markdown());
-    assert_passed(&report);
+    run_alone(|report| ml10::check_geometry(report, &Ml10::load().unwrap()));
 }
 
 /// Check 4 for ML10 alone (both engines' scripted experts on the seven added meta-tasks), for a
@@ -889,18 +895,12 @@ fn fixture_geometry_matches_metaworld() {
 /// `cargo test --features xcheck --test xcheck ml10_experts`.
 #[test]
 fn ml10_experts_match_metaworld() {
-    let mut report = Report::default();
-    ml10::check_experts(&mut report, &Ml10::load().unwrap());
-    eprintln!("{}", report.markdown());
-    assert_passed(&report);
+    run_alone(|report| ml10::check_experts(report, &Ml10::load().unwrap()));
 }
 
 /// Check 7 alone (python/mpdt_torch.py against mpdt's policy), for a quick run:
 /// `cargo test --features xcheck --test xcheck torch_policy`.
 #[test]
 fn torch_policy_acts_as_mpdt() {
-    let mut report = Report::default();
-    check_torch_actions(&mut report);
-    eprintln!("{}", report.markdown());
-    assert_passed(&report);
+    run_alone(check_torch_actions);
 }

@@ -139,29 +139,36 @@ fn cell(values: Option<&Vec<f32>>) -> String {
 /// One problem's unseen-task details: per method the final score, the mean of the last
 /// evaluations during training, the success rate and the paper's score; then per task.
 fn unseen_details(out: &mut String, p: &ProblemScores) {
+    // the flat-from column, for studies whose results record it
     let flat = !p.unseen_flat.is_empty();
+    let (flat_head, flat_rule) = if flat {
+        (" curve flat from iteration |", "---:|")
+    } else {
+        ("", "")
+    };
     writeln!(
         out,
         "\n## {}: unseen tasks in detail\n\n| Method | final score | mean of the last {LAST_EVALS} \
-         evaluations | success rate |{} paper |\n|:---|---:|---:|---:|{}---:|",
+         evaluations | success rate |{flat_head} paper |\n|:---|---:|---:|---:|{flat_rule}---:|",
         p.name,
-        if flat {
-            " curve flat from iteration |"
-        } else {
-            ""
-        },
-        if flat { "---:|" } else { "" },
     )
     .expect("writing to a String");
     for m in Method::all().iter().filter(|m| p.unseen.contains_key(m)) {
         let paper = paper_score(&p.id, Split::Test, *m).map_or_else(|| "–".into(), |s| s.cell());
-        let flat_cell = match p.unseen_flat.get(m) {
-            Some(seeds) if flat => {
-                let cells: Vec<String> = seeds.iter().map(|f| f.cell()).collect();
-                format!(" {} |", cells.join(", "))
-            }
-            _ if flat => " – |".to_string(),
-            _ => String::new(),
+        let flat_cell = if flat {
+            let seeds = p.unseen_flat.get(m).map_or_else(
+                || "–".into(),
+                |seeds| {
+                    seeds
+                        .iter()
+                        .map(|f| f.cell())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+            );
+            format!(" {seeds} |")
+        } else {
+            String::new()
         };
         writeln!(
             out,

@@ -16,6 +16,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
 
+/// The arithmetic of the benchmarked products (f32 is the only precision so far).
+pub const PRECISION: &str = "f32";
+
+/// The GEMM kernel the benchmarked products run on.
+pub const KERNEL: &str = "faer-f32";
+
 /// One benchmark result, serialised as a JSON line.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchRecord {
@@ -37,9 +43,9 @@ pub struct BenchRecord {
     pub tokens_per_sec: f64,
     /// Analytic GFLOP/s at the median.
     pub gflops: f64,
-    /// Arithmetic of the products: `f32` (the only precision so far).
+    /// Arithmetic of the products ([`PRECISION`]).
     pub precision: String,
-    /// The GEMM kernel that ran: `faer-f32`.
+    /// The GEMM kernel that ran ([`KERNEL`]).
     pub kernel: String,
     /// The CPU's matrix-arithmetic features ([`CpuFeatures::names`]).
     pub cpu: String,
@@ -128,8 +134,8 @@ fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64
         ms_min: min * 1e3,
         tokens_per_sec: (rows * cfg.seq_len()) as f64 / med,
         gflops: flops / med / 1e9,
-        precision: "f32".into(),
-        kernel: "faer-f32".into(),
+        precision: PRECISION.into(),
+        kernel: KERNEL.into(),
         cpu: CpuFeatures::detect().names(),
     }
 }

@@ -51,7 +51,9 @@ mod workspace;
 
 pub use adamw::{AdamW, AdamWConfig, clip_grad_norm};
 pub use batch::{Batch, PromptBatch};
-pub use bench::{BenchRecord, bench_infer, bench_suite, bench_train, forward_flops};
+pub use bench::{
+    BenchRecord, KERNEL, PRECISION, bench_infer, bench_suite, bench_train, forward_flops,
+};
 pub use checkpoint::Checkpoint;
 pub use config::{ModelConfig, PromptKind};
 pub use cpu::CpuFeatures;

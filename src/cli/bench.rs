@@ -149,8 +149,10 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
 fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
     if !args.json {
         println!(
-            "CPU features: {}; kernel faer-f32, precision f32",
-            model::CpuFeatures::detect().names()
+            "CPU features: {}; kernel {}, precision {}",
+            model::CpuFeatures::detect().names(),
+            model::KERNEL,
+            model::PRECISION
         );
     }
     for record in model::bench_suite(args.threads) {

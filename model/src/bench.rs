@@ -9,18 +9,13 @@ use crate::adamw::{AdamW, AdamWConfig, clip_grad_norm};
 use crate::config::{ModelConfig, PromptKind};
 use crate::cpu::CpuFeatures;
 use crate::decision_transformer::{DecisionTransformer, Mode};
+use crate::precision::{Kernel, Precision};
 use crate::synthetic::synthetic_batch;
 use crate::workspace::Workspace;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
-
-/// The arithmetic of the benchmarked products (f32 is the only precision so far).
-pub const PRECISION: &str = "f32";
-
-/// The GEMM kernel the benchmarked products run on.
-pub const KERNEL: &str = "faer-f32";
 
 /// One benchmark result, serialised as a JSON line.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -43,9 +38,9 @@ pub struct BenchRecord {
     pub tokens_per_sec: f64,
     /// Analytic GFLOP/s at the median.
     pub gflops: f64,
-    /// Arithmetic of the products ([`PRECISION`]).
+    /// Arithmetic of the products ([`Kernel::precision`]).
     pub precision: String,
-    /// The GEMM kernel that ran ([`KERNEL`]).
+    /// The GEMM kernel that ran ([`Kernel::name`]).
     pub kernel: String,
     /// The CPU's matrix-arithmetic features ([`CpuFeatures::names`]).
     pub cpu: String,
@@ -71,11 +66,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Times `reps` training steps after `warmup` untimed ones.
-pub fn bench_train(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -> BenchRecord {
+/// Times `reps` training steps on `kernel` after `warmup` untimed ones.
+pub fn bench_train(
+    cfg: &ModelConfig,
+    kernel: Kernel,
+    rows: usize,
+    warmup: usize,
+    reps: usize,
+) -> BenchRecord {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut model =
-        DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).expect("valid bench config");
+    let mut model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng)
+        .expect("valid bench config")
+        .with_kernel(kernel);
     let batch = synthetic_batch(cfg, rows, rows / 10, &mut rng);
     let mut ws = Workspace::new(cfg, rows);
     let mut grads = vec![0.0f32; model.params.len()];
@@ -97,15 +99,30 @@ pub fn bench_train(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
             times.push(t0.elapsed().as_secs_f64());
         }
     }
-    record(cfg, rows, "train", 3.0 * forward_flops(cfg, rows), times)
+    record(
+        cfg,
+        kernel,
+        rows,
+        "train",
+        3.0 * forward_flops(cfg, rows),
+        times,
+    )
 }
 
 /// Times `reps` eval-mode forward passes over `rows` contexts, as [`crate::Policy::act`] runs them
 /// ([`DecisionTransformer::forward_last`]). GFLOP/s still uses the full-forward count of the
 /// reference, so it is an effective rate.
-pub fn bench_infer(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -> BenchRecord {
+pub fn bench_infer(
+    cfg: &ModelConfig,
+    kernel: Kernel,
+    rows: usize,
+    warmup: usize,
+    reps: usize,
+) -> BenchRecord {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).expect("valid bench config");
+    let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng)
+        .expect("valid bench config")
+        .with_kernel(kernel);
     let batch = synthetic_batch(cfg, rows, 0, &mut rng);
     let mut ws = Workspace::new(cfg, rows);
     let mut times = Vec::new();
@@ -118,10 +135,17 @@ pub fn bench_infer(cfg: &ModelConfig, rows: usize, warmup: usize, reps: usize) -
             times.push(t0.elapsed().as_secs_f64());
         }
     }
-    record(cfg, rows, "infer", forward_flops(cfg, rows), times)
+    record(cfg, kernel, rows, "infer", forward_flops(cfg, rows), times)
 }
 
-fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64>) -> BenchRecord {
+fn record(
+    cfg: &ModelConfig,
+    kernel: Kernel,
+    rows: usize,
+    kind: &str,
+    flops: f64,
+    times: Vec<f64>,
+) -> BenchRecord {
     let min = times.iter().copied().fold(f64::INFINITY, f64::min);
     let med = median(times);
     BenchRecord {
@@ -134,15 +158,16 @@ fn record(cfg: &ModelConfig, rows: usize, kind: &str, flops: f64, times: Vec<f64
         ms_min: min * 1e3,
         tokens_per_sec: (rows * cfg.seq_len()) as f64 / med,
         gflops: flops / med / 1e9,
-        precision: PRECISION.into(),
-        kernel: KERNEL.into(),
+        precision: kernel.precision().name().into(),
+        kernel: kernel.name().into(),
         cpu: CpuFeatures::detect().names(),
     }
 }
 
 /// The full suite on a dedicated rayon pool of `threads` threads (0 = all cores): training at
-/// batch 560 and 16 and inference over 100 contexts, for `dt` and `task-learned-dt` (L = 15).
-pub fn bench_suite(threads: usize) -> Vec<BenchRecord> {
+/// batch 560 and 16 and inference over 100 contexts, for `dt` and `task-learned-dt` (L = 15),
+/// once per precision on the kernel it resolves to.
+pub fn bench_suite(threads: usize, precisions: &[Precision]) -> Vec<BenchRecord> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -150,11 +175,14 @@ pub fn bench_suite(threads: usize) -> Vec<BenchRecord> {
     pool.install(|| {
         let base = ModelConfig::new(20, 6, 1);
         let mut out = Vec::new();
-        for prompt in [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 5 }] {
-            let cfg = base.clone().prompt(prompt);
-            out.push(bench_train(&cfg, 560, 2, 7));
-            out.push(bench_train(&cfg, 16, 3, 20));
-            out.push(bench_infer(&cfg, 100, 5, 50));
+        for &precision in precisions {
+            let kernel = precision.resolve();
+            for prompt in [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 5 }] {
+                let cfg = base.clone().prompt(prompt);
+                out.push(bench_train(&cfg, kernel, 560, 2, 7));
+                out.push(bench_train(&cfg, kernel, 16, 3, 20));
+                out.push(bench_infer(&cfg, kernel, 100, 5, 50));
+            }
         }
         out
     })

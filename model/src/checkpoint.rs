@@ -163,7 +163,8 @@ impl Checkpoint {
         let mut model = DecisionTransformer::from_params(
             cfg.clone(),
             vec![0.0; crate::params::ParamIndex::new(&cfg).len],
-        )?;
+        )?
+        .with_kernel(train_config.precision.resolve());
         let mut optimizer = AdamW::new(model.params.len());
         optimizer.t = num("adam_step")?;
         for t in model.index.tensors.clone() {

@@ -15,6 +15,7 @@ use crate::layers::{AttnDropout, CausalSelfAttention, Dropout, DropoutKey};
 use crate::loss::masked_mse;
 use crate::matmul::{col_sum_seq, gemm_abt_seq, gemm_atb_acc};
 use crate::params::{BlockParams, ParamIndex};
+use crate::precision::Kernel;
 use crate::prompt::{prompt_backward, prompt_forward};
 use crate::scalar::Scalar;
 use crate::tokens::{StepInputs, deinterleave, embed_steps, embed_steps_backward, interleave};
@@ -46,6 +47,8 @@ pub struct DecisionTransformer<T = f32> {
     pub index: ParamIndex,
     /// Flat parameter buffer.
     pub params: Vec<T>,
+    /// The kernel of every linear and attention product ([`crate::Precision`]); f32 unless set.
+    pub kernel: Kernel,
 }
 
 /// Sequences per parallel chunk of a block: about 512 tokens (the chunk's MLP activations stay
@@ -100,6 +103,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             config,
             index,
             params,
+            kernel: Kernel::F32,
         })
     }
 
@@ -118,7 +122,14 @@ impl<T: Scalar> DecisionTransformer<T> {
             config,
             index,
             params,
+            kernel: Kernel::F32,
         })
+    }
+
+    /// The model running its products on `kernel`.
+    pub fn with_kernel(mut self, kernel: Kernel) -> Self {
+        self.kernel = kernel;
+        self
     }
 
     fn dropout(&self, mode: Mode, site: u64) -> AttnDropout {
@@ -161,7 +172,8 @@ impl<T: Scalar> DecisionTransformer<T> {
             &mut ws.lnf_rstd,
             &ws.state_tok,
         );
-        idx.predict_action.forward(params, &mut ws.preds, &ws.lnf);
+        idx.predict_action
+            .forward(self.kernel, params, &mut ws.preds, &ws.lnf);
         ws.preds.iter_mut().for_each(|v| *v = v.tanh());
         Ok(())
     }
@@ -194,8 +206,9 @@ impl<T: Scalar> DecisionTransformer<T> {
             &mut a.ln_1_rstd,
             &a.x,
         );
-        bp.qkv.forward(params, &mut a.qkv, &a.ln_1);
+        bp.qkv.forward(self.kernel, params, &mut a.qkv, &a.ln_1);
         let w = |r: &std::ops::Range<usize>| &params[r.clone()];
+        let kernel = self.kernel;
         let act = cfg.act_dim;
         let x: &[T] = &a.x;
         let (qkv, mask) = (&a.qkv, &ws.key_mask);
@@ -224,6 +237,7 @@ impl<T: Scalar> DecisionTransformer<T> {
                     let tok = r * t + qi;
                     resid[i * h..(i + 1) * h].copy_from_slice(&x[tok * h..(tok + 1) * h]);
                     attn.forward_query(
+                        kernel,
                         &mut atty[i * h..(i + 1) * h],
                         &mut att[i * al..(i + 1) * al],
                         &qkv[r * t * 3 * h..(r + 1) * t * 3 * h],
@@ -233,22 +247,25 @@ impl<T: Scalar> DecisionTransformer<T> {
                 }
                 bp.proj
                     .layer
-                    .forward_rows(x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
+                    .forward_rows(kernel, x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
                 dropout_add(x_mid, resid, None, 0);
                 let ln_2 = &bp.ln_2;
                 ln_2.layer
                     .forward_rows(ln, mean, rstd, x_mid, w(&ln_2.w), w(&ln_2.b));
-                bp.fc.layer.forward_rows(fc, ln, w(&bp.fc.w), w(&bp.fc.b));
+                bp.fc
+                    .layer
+                    .forward_rows(kernel, fc, ln, w(&bp.fc.w), w(&bp.fc.b));
                 fc.iter_mut().for_each(|v| *v = v.max(T::ZERO));
                 bp.fc_proj
                     .layer
-                    .forward_rows(out, fc, w(&bp.fc_proj.w), w(&bp.fc_proj.b));
+                    .forward_rows(kernel, out, fc, w(&bp.fc_proj.w), w(&bp.fc_proj.b));
                 dropout_add(out, x_mid, None, 0);
                 let ln_f = &idx.ln_f;
                 ln_f.layer
                     .forward_rows(ln, mean, rstd, out, w(&ln_f.w), w(&ln_f.b));
                 let head = &idx.predict_action;
-                head.layer.forward_rows(pred, ln, w(&head.w), w(&head.b));
+                head.layer
+                    .forward_rows(kernel, pred, ln, w(&head.w), w(&head.b));
                 for (o, &v) in preds.iter_mut().zip(pred.iter()) {
                     *o = v.tanh();
                 }
@@ -304,7 +321,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             actions: &batch.actions,
             timesteps: &batch.timesteps,
         };
-        embed_steps(&idx.embed, params, &mut ws.emb, &inp);
+        embed_steps(self.kernel, &idx.embed, params, &mut ws.emb, &inp);
         interleave(&mut ws.tok, &ws.emb, k, 3 * k, h);
         idx.embed_ln.forward(
             params,
@@ -318,6 +335,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             .zip(ws.tok_ln.par_chunks(3 * k * h))
             .for_each(|(row, tok)| row[p * h..].copy_from_slice(tok));
         prompt_forward(
+            self.kernel,
             cfg,
             idx,
             params,
@@ -366,6 +384,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             self.dropout(mode, site + 2),
         );
         let w = |r: &std::ops::Range<usize>| &self.params[r.clone()];
+        let kernel = self.kernel;
         let BlockActs {
             x,
             ln_1,
@@ -415,9 +434,10 @@ impl<T: Scalar> DecisionTransformer<T> {
                         .forward_rows(ln_1, m1, r1, xs, w(&bp.ln_1.w), w(&bp.ln_1.b));
                     bp.qkv
                         .layer
-                        .forward_rows(qkv, ln_1, w(&bp.qkv.w), w(&bp.qkv.b));
+                        .forward_rows(kernel, qkv, ln_1, w(&bp.qkv.w), w(&bp.qkv.b));
                     for s in 0..rows / t {
                         attn.forward_seq(
+                            kernel,
                             &mut atty[s * t * h..(s + 1) * t * h],
                             &mut att[s * al..(s + 1) * al],
                             &mut att_drop[s * al..(s + 1) * al],
@@ -429,20 +449,24 @@ impl<T: Scalar> DecisionTransformer<T> {
                     }
                     bp.proj
                         .layer
-                        .forward_rows(x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
+                        .forward_rows(kernel, x_mid, atty, w(&bp.proj.w), w(&bp.proj.b));
                     dropout_add(x_mid, xs, drop_proj, off);
                     bp.ln_2
                         .layer
                         .forward_rows(ln_2, m2, r2, x_mid, w(&bp.ln_2.w), w(&bp.ln_2.b));
-                    gemm_abt_seq(fc, Accum::Replace, ln_2, w(&bp.fc.w), h, 4 * h);
+                    gemm_abt_seq(kernel, fc, Accum::Replace, ln_2, w(&bp.fc.w), h, 4 * h);
                     for row in fc.chunks_exact_mut(4 * h) {
                         for (v, &b) in row.iter_mut().zip(w(&bp.fc.b)) {
                             *v = (*v + b).max(T::ZERO);
                         }
                     }
-                    bp.fc_proj
-                        .layer
-                        .forward_rows(out, fc, w(&bp.fc_proj.w), w(&bp.fc_proj.b));
+                    bp.fc_proj.layer.forward_rows(
+                        kernel,
+                        out,
+                        fc,
+                        w(&bp.fc_proj.w),
+                        w(&bp.fc_proj.b),
+                    );
                     dropout_add(out, x_mid, drop_mlp, off);
                 },
             );
@@ -479,7 +503,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             .for_each(|(d, &y)| *d *= T::ONE - y * y);
         let dlnf = &mut ws.dbranch[..nk * h];
         idx.predict_action
-            .backward(params, grads, Some(dlnf), &ws.dpreds, &ws.lnf);
+            .backward(self.kernel, params, grads, Some(dlnf), &ws.dpreds, &ws.lnf);
         let dstate = &mut ws.datty[..nk * h];
         dstate.fill(T::ZERO);
         idx.ln_f.backward(
@@ -530,8 +554,9 @@ impl<T: Scalar> DecisionTransformer<T> {
             actions: &batch.actions,
             timesteps: &batch.timesteps,
         };
-        embed_steps_backward(&idx.embed, params, grads, &ws.emb, &inp);
+        embed_steps_backward(self.kernel, &idx.embed, params, grads, &ws.emb, &inp);
         prompt_backward(
+            self.kernel,
             cfg,
             idx,
             params,
@@ -568,6 +593,7 @@ impl<T: Scalar> DecisionTransformer<T> {
             self.dropout(mode, site + 2),
         );
         let w = |r: &std::ops::Range<usize>| &self.params[r.clone()];
+        let kernel = self.kernel;
         let a = &ws.blocks[l];
         // partial layout: ln_1 (w, b) | qkv.b | proj.b | ln_2 (w, b) | fc.b | fc_proj.b
         let part_len = 13 * h;
@@ -610,13 +636,13 @@ impl<T: Scalar> DecisionTransformer<T> {
                     col_sum_seq(p_fc_proj, dmlp, h);
                     bp.fc_proj
                         .layer
-                        .input_grad_rows(dfc, dmlp, w(&bp.fc_proj.w));
+                        .input_grad_rows(kernel, dfc, dmlp, w(&bp.fc_proj.w));
                     // an unconditional select: a conditional store does not vectorise
                     for (d, &y) in dfc.iter_mut().zip(rows_of(&a.fc, tok0, rows, 4 * h)) {
                         *d = if y > T::ZERO { *d } else { T::ZERO };
                     }
                     col_sum_seq(p_fc, dfc, 4 * h);
-                    bp.fc.layer.input_grad_rows(dln, dfc, w(&bp.fc.w));
+                    bp.fc.layer.input_grad_rows(kernel, dln, dfc, w(&bp.fc.w));
                     let (pw, pb) = p_ln2.split_at_mut(h);
                     bp.ln_2.layer.backward_rows(
                         dres,
@@ -634,12 +660,15 @@ impl<T: Scalar> DecisionTransformer<T> {
                         None => dattn.copy_from_slice(dres),
                     }
                     col_sum_seq(p_proj, dattn, h);
-                    bp.proj.layer.input_grad_rows(datty, dattn, w(&bp.proj.w));
+                    bp.proj
+                        .layer
+                        .input_grad_rows(kernel, datty, dattn, w(&bp.proj.w));
                     let (qkv, att) = (rows_of(&a.qkv, tok0, rows, 3 * h), &a.att[ci * spc * al..]);
                     let att_drop = &a.att_drop[ci * spc * al..];
                     for s in 0..rows / t {
                         let (sq, sa) = (s * t * 3 * h..(s + 1) * t * 3 * h, s * al..(s + 1) * al);
                         attn.backward_seq(
+                            kernel,
                             &mut dqkv[sq.clone()],
                             &mut datt[sa.clone()],
                             &datty[s * t * h..(s + 1) * t * h],
@@ -651,7 +680,9 @@ impl<T: Scalar> DecisionTransformer<T> {
                         );
                     }
                     col_sum_seq(p_qkv, dqkv, 3 * h);
-                    bp.qkv.layer.input_grad_rows(dln, dqkv, w(&bp.qkv.w));
+                    bp.qkv
+                        .layer
+                        .input_grad_rows(kernel, dln, dqkv, w(&bp.qkv.w));
                     let (pw, pb) = p_ln1.split_at_mut(h);
                     bp.ln_1.layer.backward_rows(
                         dres,
@@ -688,6 +719,7 @@ impl<T: Scalar> DecisionTransformer<T> {
         }
         let nt = ws.rows * t;
         gemm_atb_acc(
+            kernel,
             &mut grads[bp.fc_proj.w.clone()],
             &ws.dmlp,
             &a.fc,
@@ -695,9 +727,26 @@ impl<T: Scalar> DecisionTransformer<T> {
             h,
             4 * h,
         );
-        gemm_atb_acc(&mut grads[bp.fc.w.clone()], &ws.dfc, &a.ln_2, nt, 4 * h, h);
-        gemm_atb_acc(&mut grads[bp.proj.w.clone()], &ws.dattn, &a.atty, nt, h, h);
         gemm_atb_acc(
+            kernel,
+            &mut grads[bp.fc.w.clone()],
+            &ws.dfc,
+            &a.ln_2,
+            nt,
+            4 * h,
+            h,
+        );
+        gemm_atb_acc(
+            kernel,
+            &mut grads[bp.proj.w.clone()],
+            &ws.dattn,
+            &a.atty,
+            nt,
+            h,
+            h,
+        );
+        gemm_atb_acc(
+            kernel,
             &mut grads[bp.qkv.w.clone()],
             &ws.dqkv,
             &a.ln_1,
@@ -718,7 +767,10 @@ mod tests {
 
     #[test]
     fn forward_last_equals_the_last_step_of_forward() {
-        for kind in [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 2 }] {
+        let cases = [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 2 }]
+            .into_iter()
+            .flat_map(|kind| [Kernel::F32, Kernel::Bf16Portable].map(|k| (kind, k)));
+        for (kind, kernel) in cases {
             for layers in [1, 2] {
                 let cfg = ModelConfig::new(3, 2, 2)
                     .hidden(8)
@@ -728,7 +780,9 @@ mod tests {
                     .max_ep_len(40)
                     .prompt(kind);
                 let mut rng = ChaCha8Rng::seed_from_u64(3);
-                let model = DecisionTransformer::<f64>::new(cfg.clone(), &mut rng).unwrap();
+                let model = DecisionTransformer::<f64>::new(cfg.clone(), &mut rng)
+                    .unwrap()
+                    .with_kernel(kernel);
                 let batch = synthetic_batch(&cfg, 9, 3, &mut rng).cast::<f64>();
                 let mut ws = Workspace::new(&cfg, 9);
                 model.forward(&mut ws, &batch, Mode::Eval).unwrap();
@@ -738,9 +792,50 @@ mod tests {
                     .collect();
                 model.forward_last(&mut ws, &batch).unwrap();
                 for (g, w) in ws.last_preds.iter().zip(&want) {
-                    assert!((g - w).abs() < 1e-12, "{kind:?} L={layers}: {g} vs {w}");
+                    assert!(
+                        (g - w).abs() < 1e-12,
+                        "{kind:?} {kernel:?} L={layers}: {g} vs {w}"
+                    );
                 }
             }
         }
+    }
+
+    /// Mixed precision changes the paper-size model's actions and gradients by about bf16's
+    /// resolution (2⁻⁸ relative), not more, and does change them: predictions within 0.02 of
+    /// f32's, the gradient within 1 % of f32's in norm and cosine > 0.999 (measured: 0.006, 4e-6
+    /// and 0.99997).
+    #[test]
+    fn bf16_predictions_and_gradients_stay_near_f32() {
+        let cfg = ModelConfig::new(20, 6, 1).prompt(PromptKind::TaskLearnedDt { tokens: 5 });
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let f32_model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng).unwrap();
+        let batch = synthetic_batch(&cfg, 16, 3, &mut rng);
+        let mode = Mode::Train { seed: 1, step: 0 };
+        let run = |model: &DecisionTransformer<f32>| {
+            let mut ws = Workspace::new(&cfg, 16);
+            model.forward(&mut ws, &batch, mode).unwrap();
+            model.loss(&mut ws, &batch);
+            let mut grads = vec![0.0f32; model.params.len()];
+            model.backward(&mut ws, &batch, &mut grads, mode);
+            (ws.preds.clone(), grads)
+        };
+        let (p32, g32) = run(&f32_model);
+        let (p16, g16) = run(&f32_model.clone().with_kernel(Kernel::Bf16Portable));
+        let max_diff = p32
+            .iter()
+            .zip(&p16)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(max_diff > 0.0 && max_diff < 0.02, "max |Δpred| {max_diff}");
+        let dot =
+            |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| f64::from(x * y)).sum::<f64>();
+        let (n32, n16) = (dot(&g32, &g32).sqrt(), dot(&g16, &g16).sqrt());
+        let cosine = dot(&g32, &g16) / (n32 * n16);
+        assert!(cosine > 0.999, "gradient cosine {cosine}");
+        assert!(
+            (n16 / n32 - 1.0).abs() < 0.01,
+            "gradient norms {n32} vs {n16}"
+        );
     }
 }

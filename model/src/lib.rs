@@ -38,6 +38,7 @@ mod method;
 mod model_tests;
 mod params;
 mod policy;
+mod precision;
 mod prompt;
 mod prompt_layout;
 pub mod sac;
@@ -51,9 +52,7 @@ mod workspace;
 
 pub use adamw::{AdamW, AdamWConfig, clip_grad_norm};
 pub use batch::{Batch, PromptBatch};
-pub use bench::{
-    BenchRecord, KERNEL, PRECISION, bench_infer, bench_suite, bench_train, forward_flops,
-};
+pub use bench::{BenchRecord, bench_infer, bench_suite, bench_train, forward_flops};
 pub use checkpoint::Checkpoint;
 pub use config::{ModelConfig, PromptKind};
 pub use cpu::CpuFeatures;
@@ -67,6 +66,7 @@ pub use layers::{
 pub use method::Method;
 pub use params::{Init, ParamIndex, TensorSpec};
 pub use policy::{Context, Policy};
+pub use precision::{Kernel, Precision};
 pub use prompt::{PromptToken, prompt_tokens};
 pub use prompt_layout::{LayoutId, PromptLayout, register_prompt_layout};
 pub use sampler::{BatchSampler, SegmentSpec, TRAIN_PAD_ACTION, sample_trajectory_prompt};

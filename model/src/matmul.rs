@@ -5,11 +5,41 @@
 //! parallelism comes from rayon over row chunks (forward and input gradient) or over blocks of
 //! output rows (weight gradient), as measured fastest with `mpdt bench train`. Every split depends only on
 //! the shape, never on the thread count, so results are bit-identical for any rayon pool size.
+//!
+//! Every product goes through [`product`], which runs it on the [`Kernel`] the run's precision
+//! resolved to.
 
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
+
+/// `out (=|+=) alpha · a · b` on `kernel`, sequentially (`Par::Seq`), leaving the vector upper
+/// state clean. [`Kernel::Bf16Portable`] multiplies bf16-rounded copies of `a` and `b` with f32
+/// accumulation, the exact reference of a hardware bf16 kernel up to summation order.
+pub fn product<T: Scalar>(
+    kernel: Kernel,
+    out: MatMut<'_, T>,
+    acc: Accum,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    alpha: T,
+) {
+    if kernel.rounds() {
+        let a = rounded(a);
+        let b = rounded(b);
+        matmul(out, acc, a.as_ref(), b.as_ref(), alpha, Par::Seq);
+    } else {
+        matmul(out, acc, a, b, alpha, Par::Seq);
+    }
+    clear_upper_state();
+}
+
+/// A bf16-rounded copy of `m`.
+fn rounded<T: Scalar>(m: MatRef<'_, T>) -> Mat<T> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)].round_bf16())
+}
 
 /// Rows per chunk for row-parallel products: two chunks at least (so two cores are busy at batch
 /// 16), about 2048 rows each at large batches. A function of `rows` only (determinism).
@@ -52,21 +82,24 @@ pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, 
 
 /// `out[r×n] (=|+=) a[r×k] · bᵀ` with `b` stored `[n×k]` (the Linear forward `x·Wᵀ`) on
 /// `r = a.len() / k` rows with `Par::Seq`: callers parallelise over row chunks themselves.
-pub fn gemm_abt_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+pub fn gemm_abt_seq<T: Scalar>(
+    kernel: Kernel,
+    out: &mut [T],
+    acc: Accum,
+    a: &[T],
+    b: &[T],
+    k: usize,
+    n: usize,
+) {
     let r = a.len() / k.max(1);
     let bt = view(b, n, k).transpose();
-    matmul(
-        view_mut(out, r, n),
-        acc,
-        view(a, r, k),
-        bt,
-        T::ONE,
-        Par::Seq,
-    );
+    product(kernel, view_mut(out, r, n), acc, view(a, r, k), bt, T::ONE);
 }
 
 /// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
+#[allow(clippy::too_many_arguments)]
 pub fn gemm_ab<T: Scalar>(
+    kernel: Kernel,
     out: &mut [T],
     acc: Accum,
     a: &[T],
@@ -82,25 +115,41 @@ pub fn gemm_ab<T: Scalar>(
     let rows = chunk_rows(m);
     out.par_chunks_mut(rows * n)
         .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| gemm_ab_seq(o, acc, a, b, k, n));
+        .for_each(|(o, a)| gemm_ab_seq(kernel, o, acc, a, b, k, n));
 }
 
 /// Sequential [`gemm_ab`] (`Par::Seq`) on `a.len() / k` rows.
-pub fn gemm_ab_seq<T: Scalar>(out: &mut [T], acc: Accum, a: &[T], b: &[T], k: usize, n: usize) {
+pub fn gemm_ab_seq<T: Scalar>(
+    kernel: Kernel,
+    out: &mut [T],
+    acc: Accum,
+    a: &[T],
+    b: &[T],
+    k: usize,
+    n: usize,
+) {
     let r = a.len() / k.max(1);
-    matmul(
+    product(
+        kernel,
         view_mut(out, r, n),
         acc,
         view(a, r, k),
         view(b, k, n),
         T::ONE,
-        Par::Seq,
     );
 }
 
 /// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
 /// over all `m` rows in one product per block of output rows (no partial buffers).
-pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usize, k: usize) {
+pub fn gemm_atb_acc<T: Scalar>(
+    kernel: Kernel,
+    out: &mut [T],
+    a: &[T],
+    b: &[T],
+    m: usize,
+    n: usize,
+    k: usize,
+) {
     assert!(
         out.len() == n * k && a.len() == m * n && b.len() == m * k,
         "gemm_atb shapes"
@@ -112,8 +161,7 @@ pub fn gemm_atb_acc<T: Scalar>(out: &mut [T], a: &[T], b: &[T], m: usize, n: usi
     out.par_chunks_mut(per * k).enumerate().for_each(|(i, o)| {
         let r = o.len() / k.max(1);
         let lhs = a.subcols(i * per, r).transpose();
-        matmul(view_mut(o, r, k), Accum::Add, lhs, b, T::ONE, Par::Seq);
-        clear_upper_state();
+        product(kernel, view_mut(o, r, k), Accum::Add, lhs, b, T::ONE);
     });
 }
 
@@ -192,10 +240,10 @@ mod tests {
             let c0 = rand_vec(&mut rng, m * n);
             let want = naive(m, n, k, |i, p| a[i * k + p], |p, j| b[j * k + p]);
             let mut out = c0.clone();
-            gemm_abt_seq(&mut out, Accum::Replace, &a, &b, k, n);
+            gemm_abt_seq(Kernel::F32, &mut out, Accum::Replace, &a, &b, k, n);
             assert_close(&out, &want);
             let mut out = c0.clone();
-            gemm_abt_seq(&mut out, Accum::Add, &a, &b, k, n);
+            gemm_abt_seq(Kernel::F32, &mut out, Accum::Add, &a, &b, k, n);
             let want_add: Vec<f64> = want.iter().zip(&c0).map(|(w, c)| w + c).collect();
             assert_close(&out, &want_add);
         }
@@ -208,7 +256,7 @@ mod tests {
             let a = rand_vec(&mut rng, m * k);
             let b = rand_vec(&mut rng, k * n);
             let mut out = vec![0.0; m * n];
-            gemm_ab(&mut out, Accum::Replace, &a, &b, m, k, n);
+            gemm_ab(Kernel::F32, &mut out, Accum::Replace, &a, &b, m, k, n);
             assert_close(
                 &out,
                 &naive(m, n, k, |i, p| a[i * k + p], |p, j| b[p * n + j]),
@@ -217,10 +265,46 @@ mod tests {
             let b2 = rand_vec(&mut rng, m * n);
             let init = rand_vec(&mut rng, k * n);
             let mut out = init.clone();
-            gemm_atb_acc(&mut out, &a, &b2, m, k, n);
+            gemm_atb_acc(Kernel::F32, &mut out, &a, &b2, m, k, n);
             let want = naive(k, n, m, |i, p| a[p * k + i], |p, j| b2[p * n + j]);
             let want: Vec<f64> = want.iter().zip(&init).map(|(w, c)| w + c).collect();
             assert_close(&out, &want);
+        }
+    }
+
+    /// The portable bf16 kernel equals an f64 product of the bf16-rounded operands up to f32
+    /// summation order (products of two bf16 values are exact in f32), on odd shapes, tile edges
+    /// and strided, transposed operands; and it differs from the f32 product, so it did round.
+    #[test]
+    fn bf16_portable_is_the_f32_product_of_rounded_operands() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        for (m, k, n) in SHAPES {
+            let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // b stored [n×k] and used transposed: a strided operand
+            let b: Vec<f32> = (0..n * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let r = |v: f32| f64::from(v.round_bf16());
+            let want = naive(m, n, k, |i, p| r(a[i * k + p]), |p, j| r(b[j * k + p]));
+            let bound = naive(
+                m,
+                n,
+                k,
+                |i, p| r(a[i * k + p]).abs(),
+                |p, j| r(b[j * k + p]).abs(),
+            );
+            let mut got = vec![0.0f32; m * n];
+            gemm_abt_seq(Kernel::Bf16Portable, &mut got, Accum::Replace, &a, &b, k, n);
+            let mut f32_out = vec![0.0f32; m * n];
+            gemm_abt_seq(Kernel::F32, &mut f32_out, Accum::Replace, &a, &b, k, n);
+            for ((g, w), s) in got.iter().zip(&want).zip(&bound) {
+                let tol = k as f64 * f64::from(f32::EPSILON) * s;
+                assert!(
+                    (f64::from(*g) - w).abs() <= tol,
+                    "got {g} want {w} (±{tol})"
+                );
+            }
+            if k > 1 {
+                assert_ne!(got, f32_out, "{m}×{k}×{n}: bf16 rounded nothing");
+            }
         }
     }
 

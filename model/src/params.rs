@@ -6,6 +6,7 @@
 
 use crate::config::{ModelConfig, PromptKind};
 use crate::layers::{Embedding, LayerNorm, Linear};
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -57,14 +58,20 @@ pub struct LinearParams {
 
 impl LinearParams {
     /// Forward through the layer using parameters from `params`.
-    pub fn forward<T: Scalar>(&self, params: &[T], out: &mut [T], inp: &[T]) {
-        self.layer
-            .forward(out, inp, &params[self.w.clone()], &params[self.b.clone()]);
+    pub fn forward<T: Scalar>(&self, kernel: Kernel, params: &[T], out: &mut [T], inp: &[T]) {
+        self.layer.forward(
+            kernel,
+            out,
+            inp,
+            &params[self.w.clone()],
+            &params[self.b.clone()],
+        );
     }
 
     /// Backward accumulating the parameter gradients into `grads`; `dinp` is overwritten.
     pub fn backward<T: Scalar>(
         &self,
+        kernel: Kernel,
         params: &[T],
         grads: &mut [T],
         dinp: Option<&mut [T]>,
@@ -73,7 +80,7 @@ impl LinearParams {
     ) {
         let (dw, db) = grads[self.w.start..self.b.end].split_at_mut(self.w.len());
         self.layer
-            .backward(dinp, dw, db, dout, inp, &params[self.w.clone()]);
+            .backward(kernel, dinp, dw, db, dout, inp, &params[self.w.clone()]);
     }
 }
 

@@ -7,6 +7,7 @@
 use crate::batch::Batch;
 use crate::config::{ModelConfig, PromptKind};
 use crate::params::ParamIndex;
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use crate::tokens::{StepInputs, deinterleave, embed_steps, embed_steps_backward, interleave};
 
@@ -56,7 +57,9 @@ fn prompt_inputs<T: Scalar>(batch: &Batch<T>) -> Option<StepInputs<'_, T>> {
 
 /// Writes the prompt tokens of every row into the first `P` tokens of `x` (`[rows·T × H]`).
 /// `task_emb` (`[rows × H]`) and `prompt_emb` receive intermediate embeddings.
+#[allow(clippy::too_many_arguments)]
 pub fn prompt_forward<T: Scalar>(
+    kernel: Kernel,
     cfg: &ModelConfig,
     idx: &ParamIndex,
     params: &[T],
@@ -67,12 +70,12 @@ pub fn prompt_forward<T: Scalar>(
 ) {
     let (h, t) = (cfg.hidden, cfg.seq_len());
     if let (Some(pe), Some(inp)) = (&idx.prompt_embed, prompt_inputs(batch)) {
-        embed_steps(pe, params, prompt_emb, &inp);
+        embed_steps(kernel, pe, params, prompt_emb, &inp);
         interleave(x, prompt_emb, cfg.prompt.prompt_steps(), t, h);
         return;
     }
     if let Some(et) = &idx.embed_task {
-        et.forward(params, task_emb, &batch.task);
+        et.forward(kernel, params, task_emb, &batch.task);
     }
     let list = prompt_tokens(&cfg.prompt);
     for (r, row) in x.chunks_exact_mut(t * h).enumerate() {
@@ -93,6 +96,7 @@ pub fn prompt_forward<T: Scalar>(
 /// written, before dropout). `task_emb` and `prompt_emb` are reused as gradient scratch.
 #[allow(clippy::too_many_arguments)]
 pub fn prompt_backward<T: Scalar>(
+    kernel: Kernel,
     cfg: &ModelConfig,
     idx: &ParamIndex,
     params: &[T],
@@ -105,7 +109,7 @@ pub fn prompt_backward<T: Scalar>(
     let (h, t) = (cfg.hidden, cfg.seq_len());
     if let (Some(pe), Some(inp)) = (&idx.prompt_embed, prompt_inputs(batch)) {
         deinterleave(prompt_emb, dx, cfg.prompt.prompt_steps(), t, h);
-        embed_steps_backward(pe, params, grads, prompt_emb, &inp);
+        embed_steps_backward(kernel, pe, params, grads, prompt_emb, &inp);
         return;
     }
     task_emb.fill(T::ZERO);
@@ -125,7 +129,7 @@ pub fn prompt_backward<T: Scalar>(
         }
     }
     if let Some(et) = &idx.embed_task {
-        et.backward(params, grads, None, task_emb, &batch.task);
+        et.backward(kernel, params, grads, None, task_emb, &batch.task);
     }
 }
 

@@ -50,10 +50,14 @@ pub trait Scalar:
     fn max(self, other: Self) -> Self;
     /// Whether the value is neither infinite nor NaN.
     fn is_finite(self) -> bool;
+    /// The nearest bfloat16 value (round to nearest even, NaN stays NaN), widened back: a bf16
+    /// product's operand ([`crate::Precision::Bf16`]). `half` does the rounding; from `f64` it
+    /// goes through `f32` first (a double rounding only the f64 test builds can see).
+    fn round_bf16(self) -> Self;
 }
 
 macro_rules! impl_scalar {
-    ($t:ty) => {
+    ($t:ty, $round:expr) => {
         impl Scalar for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -89,9 +93,37 @@ macro_rules! impl_scalar {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
+            #[inline(always)]
+            fn round_bf16(self) -> Self {
+                $round(self)
+            }
         }
     };
 }
 
-impl_scalar!(f32);
-impl_scalar!(f64);
+impl_scalar!(f32, |v| half::bf16::from_f32(v).to_f32());
+impl_scalar!(f64, |v| half::bf16::from_f64(v).to_f64());
+
+#[cfg(test)]
+mod tests {
+    use super::Scalar;
+
+    #[test]
+    fn bf16_rounding_is_to_nearest_even() {
+        // 1 + 2⁻⁸ lies halfway between bf16 neighbours 1 and 1 + 2⁻⁷: ties go to the even one (1)
+        assert_eq!((1.0f32 + 2f32.powi(-8)).round_bf16(), 1.0);
+        // 1 + 3·2⁻⁸ is halfway between 1 + 2⁻⁷ (odd) and 1 + 2⁻⁶ (even)
+        assert_eq!(
+            (1.0f32 + 3.0 * 2f32.powi(-8)).round_bf16(),
+            1.0 + 2f32.powi(-6)
+        );
+        // just above a tie rounds up, truncation would not
+        assert_eq!(
+            (1.0f32 + 2f32.powi(-8) + 2f32.powi(-20)).round_bf16(),
+            1.0 + 2f32.powi(-7)
+        );
+        assert_eq!((-3.0f64).round_bf16(), -3.0);
+        assert!(f32::NAN.round_bf16().is_nan());
+        assert_eq!(f32::INFINITY.round_bf16(), f32::INFINITY);
+    }
+}

@@ -3,6 +3,7 @@
 //! linears, one timestep table added to all three tokens of a step, `stack(..).reshape(B, 3K, H)`).
 
 use crate::params::TokenEmbedParams;
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use rayon::prelude::*;
 
@@ -20,6 +21,7 @@ pub struct StepInputs<'a, T> {
 
 /// Forward: `emb[0|1|2] = embed_{return|state|action}(x) + timestep[t]`, each `[n × H]`.
 pub fn embed_steps<T: Scalar>(
+    kernel: Kernel,
     p: &TokenEmbedParams,
     params: &[T],
     emb: &mut [Vec<T>; 3],
@@ -27,9 +29,9 @@ pub fn embed_steps<T: Scalar>(
 ) {
     let table = &params[p.timestep.table.clone()];
     let [er, es, ea] = emb;
-    p.ret.forward(params, er, x.rtg);
-    p.state.forward(params, es, x.states);
-    p.action.forward(params, ea, x.actions);
+    p.ret.forward(kernel, params, er, x.rtg);
+    p.state.forward(kernel, params, es, x.states);
+    p.action.forward(kernel, params, ea, x.actions);
     for e in emb.iter_mut() {
         p.timestep.layer.forward_add(e, x.timesteps, table);
     }
@@ -37,6 +39,7 @@ pub fn embed_steps<T: Scalar>(
 
 /// Backward of [`embed_steps`] given `demb` (the gradients of the three outputs).
 pub fn embed_steps_backward<T: Scalar>(
+    kernel: Kernel,
     p: &TokenEmbedParams,
     params: &[T],
     grads: &mut [T],
@@ -48,9 +51,11 @@ pub fn embed_steps_backward<T: Scalar>(
             .layer
             .backward(&mut grads[p.timestep.table.clone()], d, x.timesteps);
     }
-    p.ret.backward(params, grads, None, &demb[0], x.rtg);
-    p.state.backward(params, grads, None, &demb[1], x.states);
-    p.action.backward(params, grads, None, &demb[2], x.actions);
+    p.ret.backward(kernel, params, grads, None, &demb[0], x.rtg);
+    p.state
+        .backward(kernel, params, grads, None, &demb[1], x.states);
+    p.action
+        .backward(kernel, params, grads, None, &demb[2], x.actions);
 }
 
 /// Token index of type `j` (0 R, 1 s, 2 a) of step `s` in row `r`, for rows of `row_tokens`

@@ -14,6 +14,7 @@ use crate::config::ModelConfig;
 use crate::data::{StateStats, TaskData};
 use crate::decision_transformer::{DecisionTransformer, Mode};
 use crate::error::{ModelError, Result};
+use crate::precision::Precision;
 use crate::sampler::{BatchSampler, SegmentSpec};
 use crate::workspace::Workspace;
 use rand::SeedableRng;
@@ -43,6 +44,9 @@ pub struct TrainConfig {
     pub rtg_scale: f32,
     /// Checkpoint every this many iterations (and at the end).
     pub checkpoint_every: u64,
+    /// Arithmetic of the linear and attention products; runs written before it existed are f32.
+    #[serde(default)]
+    pub precision: Precision,
 }
 
 impl TrainConfig {
@@ -57,6 +61,7 @@ impl TrainConfig {
             optim: AdamWConfig::default(),
             rtg_scale: 500.0,
             checkpoint_every: 100,
+            precision: Precision::F32,
         }
     }
     /// Sets the seed.
@@ -92,6 +97,11 @@ impl TrainConfig {
     /// Sets the checkpoint interval.
     pub fn checkpoint_every(mut self, v: u64) -> Self {
         self.checkpoint_every = v;
+        self
+    }
+    /// Sets the precision of the products.
+    pub fn precision(mut self, v: Precision) -> Self {
+        self.precision = v;
         self
     }
 }
@@ -268,6 +278,7 @@ pub fn train_with_eval(
             step: 0,
         }
     };
+    state.model.kernel = config.precision.resolve();
     let stats_owned = state.stats.clone();
     let spec = SegmentSpec {
         stats: &stats_owned,

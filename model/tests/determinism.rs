@@ -4,7 +4,7 @@
 mod common;
 
 use common::{tiny_config, tiny_stats, tiny_tasks};
-use model::{Checkpoint, PromptKind, train};
+use model::{Checkpoint, Precision, PromptKind, train};
 
 fn bits(ck: &Checkpoint) -> Vec<u32> {
     ck.model
@@ -16,7 +16,7 @@ fn bits(ck: &Checkpoint) -> Vec<u32> {
         .collect()
 }
 
-fn run_with_threads(threads: usize, prompt: PromptKind) -> Vec<u32> {
+fn run_with_threads(threads: usize, prompt: PromptKind, precision: Precision) -> Vec<u32> {
     let tasks = tiny_tasks();
     let dir = tempfile::tempdir().unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -25,7 +25,7 @@ fn run_with_threads(threads: usize, prompt: PromptKind) -> Vec<u32> {
         .unwrap();
     let ck = pool.install(|| {
         train(
-            &tiny_config(prompt),
+            &tiny_config(prompt).precision(precision),
             dir.path(),
             &tasks,
             &tiny_stats(&tasks),
@@ -38,21 +38,33 @@ fn run_with_threads(threads: usize, prompt: PromptKind) -> Vec<u32> {
 
 #[test]
 fn weights_are_bit_identical_with_one_and_two_threads() {
-    for prompt in [
+    let prompts = [
         PromptKind::TaskLearnedDt { tokens: 2 },
         PromptKind::TrajectoryDt {
             episodes: 1,
             steps: 3,
         },
-    ] {
-        let one = run_with_threads(1, prompt);
-        assert_eq!(
-            one,
-            run_with_threads(2, prompt),
-            "{prompt:?}: 1 vs 2 threads"
-        );
-        assert_eq!(one, run_with_threads(1, prompt), "{prompt:?}: repeated run");
+    ];
+    for prompt in prompts {
+        for precision in [Precision::F32, Precision::Bf16] {
+            let one = run_with_threads(1, prompt, precision);
+            assert_eq!(
+                one,
+                run_with_threads(2, prompt, precision),
+                "{prompt:?} {precision:?}: 1 vs 2 threads"
+            );
+            assert_eq!(
+                one,
+                run_with_threads(1, prompt, precision),
+                "{prompt:?} {precision:?}: repeated run"
+            );
+        }
     }
+    // and the precision is not a no-op
+    assert_ne!(
+        run_with_threads(1, prompts[0], Precision::F32),
+        run_with_threads(1, prompts[0], Precision::Bf16)
+    );
 }
 
 #[test]

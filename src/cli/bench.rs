@@ -6,6 +6,7 @@ use std::time::Instant;
 use clap::{Args, Subcommand};
 use data_gen::{Dataset, GenConfig, Quality, generate};
 use eval::Method;
+use model::Precision;
 use physics_envs::{Split, problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -84,6 +85,9 @@ pub struct BenchTrainArgs {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// Precisions to time, comma separated, each on the kernel it resolves to here.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Precision::F32, Precision::Bf16])]
+    precision: Vec<Precision>,
     /// Print one JSON object per configuration.
     #[arg(long)]
     json: bool,
@@ -148,19 +152,15 @@ fn bench_env(args: &BenchEnvArgs) -> anyhow::Result<()> {
 
 fn bench_train(args: &BenchTrainArgs) -> anyhow::Result<()> {
     if !args.json {
-        println!(
-            "CPU features: {}; kernel {}, precision {}",
-            model::CpuFeatures::detect().names(),
-            model::KERNEL,
-            model::PRECISION
-        );
+        println!("CPU features: {}", model::CpuFeatures::detect().names());
     }
-    for record in model::bench_suite(args.threads) {
+    for record in model::bench_suite(args.threads, &args.precision) {
         if args.json {
             println!("{}", serde_json::to_string(&record)?);
         } else {
             println!(
-                "{:<16} {:<5} batch {:>3}  prompt_len {:>2}  {:>8.1} ms/step (min {:.1})  {:>8.0} tok/s  {:>6.1} GFLOP/s",
+                "{:<13} {:<16} {:<5} batch {:>3}  prompt_len {:>2}  {:>8.1} ms/step (min {:.1})  {:>8.0} tok/s  {:>6.1} GFLOP/s",
+                record.kernel,
                 record.method,
                 record.kind,
                 record.batch,

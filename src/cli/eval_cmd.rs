@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use data_gen::Dataset;
 use eval::record::{RecordChoice, Recorder};
-use model::Policy;
+use model::{Policy, Precision};
 use physics_envs::Split;
 
 use eval::EvalResults;
@@ -37,6 +37,9 @@ pub struct EvalArgs {
     /// Evaluation seed (independent of the training seed).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Arithmetic of the DT's products (default: the precision the run was trained with).
+    #[arg(long, value_enum)]
+    precision: Option<Precision>,
     /// Print the results as JSON.
     #[arg(long)]
     json: bool,
@@ -120,8 +123,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         d.manifest().check_physics(spec.spec(), d.dir())?;
     }
     let checkpoint = args.run.join("checkpoint.safetensors");
-    let policy =
+    let mut policy =
         Policy::load(&checkpoint).with_context(|| format!("loading {}", checkpoint.display()))?;
+    if let Some(precision) = args.precision {
+        policy.model.kernel = precision.resolve();
+    }
+    let kernel = policy.model.kernel;
     let trajectory = policy.model.config.prompt.prompt_steps() > 0;
     let inputs = EvalInputs::load(&dataset, refs.as_ref(), split, trajectory)?;
     let mut recorder = match &args.record {
@@ -144,6 +151,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         &mut recorder,
     )?;
     save_results(&args.run, &results)?;
+    eprintln!("{}: products on {}", checkpoint.display(), kernel.name());
     for r in recorder.iter().flat_map(Recorder::recordings) {
         eprintln!(
             "recorded task {} episode {} ({} frames, return {:.2}): {}",

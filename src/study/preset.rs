@@ -6,6 +6,7 @@
 //! (`paper.rs`; none of these is a field here). A preset may only choose the budget: steps,
 //! model width and depth, evaluation episodes and seeds.
 
+use model::Precision;
 use serde::Serialize;
 
 /// The budget of a study run, for all methods alike.
@@ -39,6 +40,8 @@ pub struct Preset {
     pub train_episodes: usize,
     /// Training seeds.
     pub seeds: Vec<u64>,
+    /// Arithmetic of the DT's products ([`Precision`]).
+    pub precision: Precision,
 }
 
 impl Preset {
@@ -61,6 +64,7 @@ impl Preset {
             test_episodes: 20,
             train_episodes: 20,
             seeds: vec![1, 6, 8],
+            precision: Precision::F32,
         }
     }
 
@@ -89,6 +93,7 @@ impl Preset {
             test_episodes: 10,
             train_episodes: 4,
             seeds: vec![1],
+            precision: Precision::F32,
         }
     }
 
@@ -115,6 +120,7 @@ impl Preset {
             test_episodes: 20,
             train_episodes: 20,
             seeds: vec![1],
+            precision: Precision::F32,
         }
     }
 
@@ -136,6 +142,7 @@ impl Preset {
             test_episodes: 2,
             train_episodes: 1,
             seeds: vec![1, 6],
+            precision: Precision::F32,
         }
     }
 

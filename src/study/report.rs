@@ -296,7 +296,16 @@ impl<'a> StudyReport<'a> {
                 .hyperparameter("grad clip", config.train.optim.grad_clip)
                 .hyperparameter("dropout", config.train.model.dropout)
                 .hyperparameter("rtg scale", config.train.rtg_scale)
-                .hyperparameter("state statistics", "training tasks only");
+                .hyperparameter("state statistics", "training tasks only")
+                .hyperparameter(
+                    "products: precision → kernel (on the CPU writing this report)",
+                    format!(
+                        "{} → {} ({})",
+                        config.train.precision.name(),
+                        config.train.precision.resolve().name(),
+                        model::CpuFeatures::detect().names()
+                    ),
+                );
         }
         let m = self.dataset.manifest();
         report = report

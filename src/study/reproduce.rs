@@ -13,7 +13,7 @@ use data_gen::{
 };
 use eval::record::{RecordChoice, Recorder};
 use eval::{EvalResults, Method};
-use model::Policy;
+use model::{Policy, Precision};
 use physics_envs::{RewardVariant, Split};
 
 use super::evaluate::{EvalInputs, results_path, rollouts_dir, save_results};
@@ -64,6 +64,10 @@ pub struct StudyOptions {
     /// An ablation to run instead of the method comparison.
     #[arg(long, value_enum)]
     pub ablation: Option<Ablation>,
+    /// Arithmetic of the DT's products: f32, bf16 or auto (default: the preset's; see
+    /// `mpdt train --help`).
+    #[arg(long, value_enum)]
+    pub precision: Option<Precision>,
     /// An existing expert dataset of this problem to study instead of generating one (e.g.
     /// the `expert/` of `mpdt gen --env cheetah-vel --quality all`).
     #[arg(long)]
@@ -83,6 +87,7 @@ impl StudyOptions {
             methods: None,
             prompt_len: None,
             ablation: None,
+            precision: None,
             data: None,
             out: out.into(),
         }
@@ -126,6 +131,9 @@ impl Study {
         let mut preset = Preset::named(&args.preset)?;
         if let Some(seeds) = &args.seeds {
             preset.seeds = seeds.clone();
+        }
+        if let Some(precision) = args.precision {
+            preset.precision = precision;
         }
         let problem = physics_envs::problem(&args.env)?;
         let name = problem.spec().name.clone();
@@ -242,6 +250,7 @@ impl Study {
             checkpoint_every: preset.eval_every.max(1),
             eval_every: preset.eval_every,
             eval_episodes: preset.curve_episodes,
+            precision: preset.precision,
             ..TrainOptions::defaults(self.run_data(spec), spec.dir.clone())
         }
     }

@@ -7,8 +7,8 @@ use clap::Args;
 use data_gen::{Dataset, StateStatsSource};
 use eval::Method;
 use model::{
-    AdamWConfig, Checkpoint, DecisionTransformer, EvalHook, ModelConfig, Policy, PromptKind,
-    StateStats, TrainConfig, train_with_eval,
+    AdamWConfig, Checkpoint, DecisionTransformer, EvalHook, ModelConfig, Policy, Precision,
+    PromptKind, StateStats, TrainConfig, train_with_eval,
 };
 use physics_envs::seeding::derive_seed;
 use physics_envs::{PaperDefaults, Split};
@@ -84,6 +84,11 @@ pub struct TrainOptions {
     /// Write a checkpoint every this many iterations.
     #[arg(long, default_value_t = 100)]
     pub checkpoint_every: u64,
+    /// Arithmetic of the linear and attention products: f32 (the exact reference), bf16
+    /// (bf16 operands, f32 accumulation, everything else f32) or auto (bf16 where a bf16 kernel
+    /// is faster than f32 on this CPU: none is yet, so f32).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
     /// Evaluate zero-shot on the test tasks every this many iterations (0: never); the
     /// results go into `metrics.jsonl` under "eval" (the learning curves).
     #[arg(long, default_value_t = 0)]
@@ -203,7 +208,8 @@ pub fn run_config(args: &TrainOptions, dataset: &Dataset) -> anyhow::Result<RunC
         .batch_per_task(args.batch_per_task)
         .optim(optim)
         .rtg_scale(spec.rtg_scale)
-        .checkpoint_every(args.checkpoint_every);
+        .checkpoint_every(args.checkpoint_every)
+        .precision(args.precision);
     Ok(RunConfig {
         data: args.data.clone(),
         refs: references(args, dataset)?,

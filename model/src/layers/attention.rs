@@ -9,10 +9,10 @@
 //! views, sequences run in parallel with rayon and faer is called with `Par::Seq` inside.
 
 use crate::layers::dropout::{Dropout, DropoutKey};
-use crate::matmul::clear_upper_state;
+use crate::matmul::product;
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{Accum, MatMut, MatRef};
 use rayon::prelude::*;
 
 /// HF GPT-2 `masked_bias` and kzl's padding offset.
@@ -66,8 +66,10 @@ impl CausalSelfAttention {
     /// Forward. `key_mask [B·T]` is 1 for real tokens and 0 for padding; `att [B·att_len]`
     /// receives the softmax probabilities, `att_drop` (same length, training only) the
     /// probabilities after dropout (untouched in evaluation); `y [B·T × C]` is overwritten.
+    #[allow(clippy::too_many_arguments)]
     pub fn forward<T: Scalar>(
         &self,
+        kernel: Kernel,
         y: &mut [T],
         att: &mut [T],
         att_drop: &mut [T],
@@ -89,7 +91,7 @@ impl CausalSelfAttention {
             .zip(qkv.par_chunks(t * 3 * c).zip(key_mask.par_chunks(t)))
             .enumerate()
             .for_each(|(b, (((y, att), att_drop), (qkv, mask)))| {
-                self.forward_seq(y, att, att_drop, qkv, mask, drop, b)
+                self.forward_seq(kernel, y, att, att_drop, qkv, mask, drop, b)
             });
     }
 
@@ -98,6 +100,7 @@ impl CausalSelfAttention {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn forward_seq<T: Scalar>(
         &self,
+        kernel: Kernel,
         y: &mut [T],
         att: &mut [T],
         att_drop: &mut [T],
@@ -115,15 +118,14 @@ impl CausalSelfAttention {
             let q = head_ref(&qkv[h * d..], t, d, 3 * c);
             let k = head_ref(&qkv[c + h * d..], t, d, 3 * c);
             let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
-            matmul(
+            product(
+                kernel,
                 head_mut(p, t, t, t),
                 Accum::Replace,
                 q,
                 k.transpose(),
                 scale,
-                Par::Seq,
             );
-            clear_upper_state();
             masked_softmax(p, mask, t);
             let probs: &[T] = match drop {
                 Some((dropout, key)) => {
@@ -134,23 +136,24 @@ impl CausalSelfAttention {
                 }
                 None => p,
             };
-            matmul(
+            product(
+                kernel,
                 head_mut(&mut y[h * d..], t, d, c),
                 Accum::Replace,
                 head_ref(probs, t, t, t),
                 v,
                 T::ONE,
-                Par::Seq,
             );
-            clear_upper_state();
         }
     }
 
     /// Evaluation output `y [C]` of query `i` alone in one sequence (`qkv [T × 3C]`, `mask [T]`),
     /// equal to row `i` of [`Self::forward_seq`] without dropout; `scores` is scratch of at least
-    /// `i + 1` entries. Plain loops: one query row is too small for a GEMM call.
+    /// `i + 1` entries. Plain loops: one query row is too small for a GEMM call; on a rounding
+    /// `kernel` they round the operands as the GEMM would.
     pub(crate) fn forward_query<T: Scalar>(
         &self,
+        kernel: Kernel,
         y: &mut [T],
         scores: &mut [T],
         qkv: &[T],
@@ -160,20 +163,23 @@ impl CausalSelfAttention {
         let (c, nh) = (self.dim, self.heads);
         let d = c / nh;
         let scale = T::from_f64(1.0 / (d as f64).sqrt());
+        let rounds = kernel.rounds();
+        let r = |v: T| if rounds { v.round_bf16() } else { v };
         let past = &mut scores[..=i];
         for h in 0..nh {
             let q = &qkv[i * 3 * c + h * d..i * 3 * c + (h + 1) * d];
             for (j, s) in past.iter_mut().enumerate() {
                 let kj = &qkv[j * 3 * c + c + h * d..j * 3 * c + c + (h + 1) * d];
-                *s = scale * q.iter().zip(kj).map(|(&a, &b)| a * b).sum::<T>();
+                *s = scale * q.iter().zip(kj).map(|(&a, &b)| r(a) * r(b)).sum::<T>();
             }
             softmax_past(past, &mask[..=i]);
             let yh = &mut y[h * d..(h + 1) * d];
             yh.fill(T::ZERO);
             for (j, &pj) in past.iter().enumerate() {
                 let vj = &qkv[j * 3 * c + 2 * c + h * d..j * 3 * c + 2 * c + (h + 1) * d];
+                let pj = r(pj);
                 for (o, &v) in yh.iter_mut().zip(vj) {
-                    *o += pj * v;
+                    *o += pj * r(v);
                 }
             }
         }
@@ -184,6 +190,7 @@ impl CausalSelfAttention {
     #[allow(clippy::too_many_arguments)]
     pub fn backward<T: Scalar>(
         &self,
+        kernel: Kernel,
         dqkv: &mut [T],
         datt: &mut [T],
         dy: &[T],
@@ -202,7 +209,7 @@ impl CausalSelfAttention {
             )
             .enumerate()
             .for_each(|(b, (((dqkv, datt), (dy, qkv)), (att, att_drop)))| {
-                self.backward_seq(dqkv, datt, dy, qkv, att, att_drop, drop, b)
+                self.backward_seq(kernel, dqkv, datt, dy, qkv, att, att_drop, drop, b)
             });
     }
 
@@ -210,6 +217,7 @@ impl CausalSelfAttention {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn backward_seq<T: Scalar>(
         &self,
+        kernel: Kernel,
         dqkv: &mut [T],
         datt: &mut [T],
         dy: &[T],
@@ -236,48 +244,45 @@ impl CausalSelfAttention {
             let v = head_ref(&qkv[2 * c + h * d..], t, d, 3 * c);
             let dyh = head_ref(&dy[h * d..], t, d, c);
             // forward: y = probs · v
-            matmul(
+            product(
+                kernel,
                 head_mut(dp, t, t, t),
                 Accum::Replace,
                 dyh,
                 v.transpose(),
                 T::ONE,
-                Par::Seq,
             );
-            clear_upper_state();
             let pt = head_ref(probs, t, t, t).transpose();
-            matmul(
+            product(
+                kernel,
                 head_mut(&mut dqkv[2 * c + h * d..], t, d, 3 * c),
                 Accum::Replace,
                 pt,
                 dyh,
                 T::ONE,
-                Par::Seq,
             );
-            clear_upper_state();
             if let Some((dropout, key)) = drop {
                 dropout.apply(dp, key, ((b * nh + h) * blk) as u64);
             }
             softmax_backward(dp, p, t, scale);
             // forward: s = scale · q kᵀ (scale already folded into dp)
             let ds = head_ref(&*dp, t, t, t);
-            matmul(
+            product(
+                kernel,
                 head_mut(&mut dqkv[h * d..], t, d, 3 * c),
                 Accum::Replace,
                 ds,
                 k,
                 T::ONE,
-                Par::Seq,
             );
-            matmul(
+            product(
+                kernel,
                 head_mut(&mut dqkv[c + h * d..], t, d, 3 * c),
                 Accum::Replace,
                 ds.transpose(),
                 q,
                 T::ONE,
-                Par::Seq,
             );
-            clear_upper_state();
         }
     }
 }
@@ -401,7 +406,7 @@ mod tests {
         let mut y = vec![0.0; b * att.seq * att.dim];
         let mut p = vec![0.0; b * att.att_len()];
         let mut pd = vec![0.0; p.len()];
-        att.forward(&mut y, &mut p, &mut pd, qkv, mask, drop);
+        att.forward(Kernel::F32, &mut y, &mut p, &mut pd, qkv, mask, drop);
         (y, p, pd)
     }
 
@@ -441,7 +446,7 @@ mod tests {
             assert!(y.iter().all(|v| v.is_finite()));
             let mut dqkv = vec![0.0; qkv.len()];
             let mut datt = vec![0.0; p.len()];
-            att.backward(&mut dqkv, &mut datt, &dy, &qkv, &p, &pd, drop);
+            att.backward(Kernel::F32, &mut dqkv, &mut datt, &dy, &qkv, &p, &pd, drop);
             assert!(dqkv.iter().all(|v| v.is_finite()));
             check_grads("attention.qkv", &qkv, &dqkv, |v| {
                 let (y, _, _) = run(&att, v, &mask, drop);

@@ -5,6 +5,7 @@
 //! flat parameter buffer, or a standalone MLP such as SAC's).
 
 use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_ab_seq, gemm_abt_seq, gemm_atb_acc};
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use faer::Accum;
 use rand::Rng;
@@ -30,8 +31,16 @@ impl Linear {
         self.out * self.inp
     }
 
-    /// Forward `out[rows×out] = inp[rows×in] · weight[out×in]ᵀ + bias[out]`.
-    pub fn forward<T: Scalar>(&self, out: &mut [T], inp: &[T], weight: &[T], bias: &[T]) {
+    /// Forward `out[rows×out] = inp[rows×in] · weight[out×in]ᵀ + bias[out]`, the product on
+    /// `kernel`.
+    pub fn forward<T: Scalar>(
+        &self,
+        kernel: Kernel,
+        out: &mut [T],
+        inp: &[T],
+        weight: &[T],
+        bias: &[T],
+    ) {
         let (i, o) = (self.inp, self.out);
         let rows = inp.len() / i;
         assert!(
@@ -44,13 +53,14 @@ impl Linear {
         );
         out.par_chunks_mut(chunk_rows(rows) * o)
             .zip(inp.par_chunks(chunk_rows(rows) * i))
-            .for_each(|(y, x)| self.forward_rows(y, x, weight, bias));
+            .for_each(|(y, x)| self.forward_rows(kernel, y, x, weight, bias));
     }
 
     /// Sequential [`Self::forward`] on a block of rows (`Par::Seq` GEMM), for callers that
     /// already run one rayon task per row chunk.
     pub(crate) fn forward_rows<T: Scalar>(
         &self,
+        kernel: Kernel,
         out: &mut [T],
         inp: &[T],
         weight: &[T],
@@ -59,18 +69,35 @@ impl Linear {
         for row in out.chunks_exact_mut(self.out) {
             row.copy_from_slice(bias);
         }
-        gemm_abt_seq(out, Accum::Add, inp, weight, self.inp, self.out);
+        gemm_abt_seq(kernel, out, Accum::Add, inp, weight, self.inp, self.out);
     }
 
     /// Sequential input gradient `dinp = dout·W` (overwritten) on a block of rows.
-    pub(crate) fn input_grad_rows<T: Scalar>(&self, dinp: &mut [T], dout: &[T], weight: &[T]) {
-        gemm_ab_seq(dinp, Accum::Replace, dout, weight, self.out, self.inp);
+    pub(crate) fn input_grad_rows<T: Scalar>(
+        &self,
+        kernel: Kernel,
+        dinp: &mut [T],
+        dout: &[T],
+        weight: &[T],
+    ) {
+        gemm_ab_seq(
+            kernel,
+            dinp,
+            Accum::Replace,
+            dout,
+            weight,
+            self.out,
+            self.inp,
+        );
     }
 
     /// Backward: `dweight += doutᵀ·inp`, `dbias += Σ_rows dout`, and if given `dinp = dout·W`
-    /// (overwritten, not accumulated; pass `None` when the input needs no gradient).
+    /// (overwritten, not accumulated; pass `None` when the input needs no gradient), the products
+    /// on `kernel`.
+    #[allow(clippy::too_many_arguments)]
     pub fn backward<T: Scalar>(
         &self,
+        kernel: Kernel,
         dinp: Option<&mut [T]>,
         dweight: &mut [T],
         dbias: &mut [T],
@@ -84,10 +111,10 @@ impl Linear {
             inp.len() == rows * i && dweight.len() == o * i && dbias.len() == o,
             "linear backward shapes"
         );
-        gemm_atb_acc(dweight, dout, inp, rows, o, i);
+        gemm_atb_acc(kernel, dweight, dout, inp, rows, o, i);
         col_sum_acc(dbias, dout, o);
         if let Some(dinp) = dinp {
-            gemm_ab(dinp, Accum::Replace, dout, weight, rows, o, i);
+            gemm_ab(kernel, dinp, Accum::Replace, dout, weight, rows, o, i);
         }
     }
 
@@ -119,13 +146,13 @@ mod tests {
         let dout = rand_vec(&mut rng, rows * 7);
         let f = |x: &[f64], w: &[f64], b: &[f64]| {
             let mut y = vec![0.0; rows * 7];
-            lin.forward(&mut y, x, w, b);
+            lin.forward(Kernel::F32, &mut y, x, w, b);
             y.iter().zip(&dout).map(|(a, b)| a * b).sum::<f64>()
         };
         let mut dx = vec![0.0; rows * 5];
         let mut dw = vec![0.0; 35];
         let mut db = vec![0.0; 7];
-        lin.backward(Some(&mut dx), &mut dw, &mut db, &dout, &x, &w);
+        lin.backward(Kernel::F32, Some(&mut dx), &mut dw, &mut db, &dout, &x, &w);
         check_grads("linear.inp", &x, &dx, |v| f(v, &w, &b));
         check_grads("linear.weight", &w, &dw, |v| f(&x, v, &b));
         check_grads("linear.bias", &b, &db, |v| f(&x, &w, v));

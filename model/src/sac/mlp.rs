@@ -9,6 +9,7 @@
 use crate::layers::{Linear, relu_backward, relu_forward};
 use crate::matmul::gemm_ab;
 use crate::params::LinearParams;
+use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use faer::Accum;
 use rand::Rng;
@@ -93,7 +94,7 @@ impl Mlp {
             let (done, rest) = cache.acts.split_at_mut(k + 1);
             let out = &mut rest[0];
             out.resize(rows * l.layer.out, T::ZERO);
-            l.forward(params, out, &done[k]);
+            l.forward(Kernel::F32, params, out, &done[k]);
             if k + 1 < self.layers.len() {
                 relu_forward(out);
             }
@@ -132,11 +133,20 @@ impl Mlp {
                 dinp.take()
             };
             match grads.as_deref_mut() {
-                Some(g) => l.backward(params, g, target, cur, &cache.acts[k]),
+                Some(g) => l.backward(Kernel::F32, params, g, target, cur, &cache.acts[k]),
                 None => {
                     if let Some(t) = target {
                         let w = &params[l.w.clone()];
-                        gemm_ab(t, Accum::Replace, cur, w, rows, l.layer.out, l.layer.inp);
+                        gemm_ab(
+                            Kernel::F32,
+                            t,
+                            Accum::Replace,
+                            cur,
+                            w,
+                            rows,
+                            l.layer.out,
+                            l.layer.inp,
+                        );
                     }
                 }
             }

@@ -124,6 +124,33 @@ impl Preset {
         }
     }
 
+    /// The paper's model and protocol on its three seeds with a shorter schedule, for `problem`:
+    /// H = 128, 3 layers, 1 head, K = 20, dropout 0.1, 16 segments per training task, the lr rule
+    /// and warm-up fraction, the paper-size data, 20 final evaluation episodes per task, seeds
+    /// 1, 6, 8, precision `auto`. Cut: the gradient steps ([`standard_steps`]) and the learning
+    /// curves (five evaluations per run at 10 episodes per unseen task, instead of every 500
+    /// iterations at 20). ML10 has no standard budget (see [`standard_steps`]).
+    pub fn standard(problem: &str) -> anyhow::Result<Self> {
+        let steps = standard_steps(problem)?;
+        let iterations = steps / 10;
+        Ok(Self {
+            name: "standard",
+            gen_episodes: None,
+            sac_rollouts: true,
+            iterations: Some(iterations),
+            steps_per_iter: 10,
+            batch_per_task: 16,
+            hidden: 128,
+            layers: 3,
+            eval_every: iterations / 5,
+            curve_episodes: 10,
+            test_episodes: 20,
+            train_episodes: 20,
+            seeds: vec![1, 6, 8],
+            precision: Precision::Auto,
+        })
+    }
+
     /// The smallest budget that still runs every stage: for the end-to-end test, not for
     /// conclusions (3 episodes per task, 4 iterations of 2 steps of 2 segments per task,
     /// H = 32, 1 layer, 1–2 evaluation episodes).
@@ -147,19 +174,117 @@ impl Preset {
     }
 
     /// The presets' names, as `--preset` takes them.
-    pub const NAMES: [&str; 4] = ["quick", "pilot", "paper", "smoke"];
+    pub const NAMES: [&str; 5] = ["quick", "pilot", "standard", "paper", "smoke"];
 
-    /// Looks a preset up by name.
-    pub fn named(name: &str) -> anyhow::Result<Self> {
+    /// Looks a preset up by name, for `problem` (only `standard` depends on it).
+    pub fn named(name: &str, problem: &str) -> anyhow::Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
             "quick" => Ok(Self::quick()),
             "pilot" => Ok(Self::pilot()),
+            "standard" => Self::standard(problem),
             "smoke" => Ok(Self::smoke()),
             other => anyhow::bail!(
                 "unknown preset '{other}' (known: {})",
                 Self::NAMES.join(", ")
             ),
         }
+    }
+}
+
+/// Gradient steps after which the unseen-task learning curves are flat in the maze2d pilot
+/// (`mpdt reproduce --env maze2d --preset pilot`, seed 1, a curve point every 200 steps, read
+/// with `eval::plateau`): Task-Learned-DT from step 1 000, Pure-Learned-DT from 1 000 (on its
+/// first 1 400 steps), Task-DT and Trajectory-DT from 1 400. DT's run had not finished when this
+/// was set; it can only raise the value, and every problem's budget already caps below it.
+pub const PILOT_FLAT_STEPS: u64 = 1400;
+
+/// Runs of a standard study: five methods × three seeds.
+const STANDARD_RUNS: f64 = 15.0;
+
+/// The wall-clock budget of one problem's standard study on two cores: eight hours.
+const STANDARD_BUDGET_S: f64 = 8.0 * 3600.0;
+
+/// What one standard run of `problem` costs on two cores (AMD EPYC Zen 3, AVX2, idle), as
+/// (seconds per gradient step averaged over the five methods, seconds of evaluation per run).
+/// Step: the mean tokens per step of the five methods (16 segments × training tasks × the
+/// method's sequence length) at the 19 600 tokens/s the maze2d pilot's Task-Learned-DT trained
+/// at. Evaluation: maze2d as measured in its pilot (about 60 s per learning-curve point at 10
+/// episodes per unseen task, 300 s for the final 20 episodes on every task); the others from
+/// their episode counts and lengths at the ~1 700 env steps/s of a batched paper-size DT
+/// rollout (`mpdt bench eval`). Estimates except where measured; each study's report measures
+/// its own wall time.
+fn run_cost(problem: &str) -> Option<(f64, f64)> {
+    Some(match problem {
+        "maze2d" => (1.26, 600.0),
+        "cheetah-vel" => (1.99, 150.0),
+        "ant-dir" => (2.56, 190.0),
+        "ml1-reach" | "ml1-push" => (2.71, 400.0),
+        "ml1-pick-place" => (2.49, 100.0),
+        _ => return None,
+    })
+}
+
+/// The standard preset's gradient steps on `problem`: the pilot's flat-from step, or fewer where
+/// fifteen runs of that length would not fit [`STANDARD_BUDGET_S`], rounded down to a multiple
+/// of 50 (five curve points on whole iterations of 10 steps). ML10 has none: a paper-size step
+/// over its 450 training tasks costs about 27 s and its final evaluation covers 500 tasks, so
+/// nine runs (three methods × three seeds) of even 100 steps do not fit eight hours.
+pub fn standard_steps(problem: &str) -> anyhow::Result<u64> {
+    let Some((step_s, eval_s)) = run_cost(problem) else {
+        anyhow::bail!(
+            "--preset standard: no eight-hour budget for {problem} (ML10's paper-size step over \
+             450 training tasks costs about 27 s and its final evaluation covers 500 tasks, so \
+             nine runs do not fit; use --preset quick or paper)"
+        );
+    };
+    let fit = ((STANDARD_BUDGET_S / STANDARD_RUNS - eval_s) / step_s) as u64;
+    Ok(PILOT_FLAT_STEPS.min(fit) / 50 * 50)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn standard_keeps_the_paper_protocol_and_fits_every_problem_in_eight_hours() {
+        for problem in [
+            "maze2d",
+            "cheetah-vel",
+            "ant-dir",
+            "ml1-reach",
+            "ml1-push",
+            "ml1-pick-place",
+        ] {
+            let p = Preset::named("standard", problem).unwrap();
+            let paper = Preset::paper();
+            assert_eq!(
+                (
+                    p.hidden,
+                    p.layers,
+                    p.batch_per_task,
+                    p.test_episodes,
+                    &p.seeds
+                ),
+                (
+                    paper.hidden,
+                    paper.layers,
+                    paper.batch_per_task,
+                    paper.test_episodes,
+                    &paper.seeds
+                )
+            );
+            let steps = p.iterations.unwrap() * p.steps_per_iter;
+            assert!(
+                (100..=PILOT_FLAT_STEPS).contains(&steps),
+                "{problem}: {steps}"
+            );
+            assert_eq!(p.iterations.unwrap() % p.eval_every, 0, "{problem}");
+            let (step_s, eval_s) = run_cost(problem).unwrap();
+            let wall = STANDARD_RUNS * (steps as f64 * step_s + eval_s);
+            assert!(wall <= STANDARD_BUDGET_S, "{problem}: {wall} s");
+        }
+        let err = Preset::named("standard", "ml10").unwrap_err().to_string();
+        assert!(err.contains("ml10") && err.contains("eight-hour"), "{err}");
     }
 }

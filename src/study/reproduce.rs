@@ -48,7 +48,9 @@ pub struct StudyOptions {
     #[arg(long = "env", value_parser = super::problem_id_parser())]
     pub env: String,
     /// quick (minutes), pilot (the paper's model on one seed with dense learning curves, to
-    /// choose a step count), paper (the paper's protocol) or smoke (the end-to-end test's budget).
+    /// choose a step count), standard (the paper's model and seeds at that step count, within
+    /// eight hours per problem), paper (the paper's protocol) or smoke (the end-to-end test's
+    /// budget).
     #[arg(long, default_value = "quick", value_parser = Preset::NAMES)]
     pub preset: String,
     /// Training seeds, comma separated (default: the preset's).
@@ -128,7 +130,7 @@ pub struct Study {
 impl Study {
     /// Resolves the options: the named preset, the methods, the runs, the data directory.
     pub fn new(args: StudyOptions) -> anyhow::Result<Self> {
-        let mut preset = Preset::named(&args.preset)?;
+        let mut preset = Preset::named(&args.preset, &args.env)?;
         if let Some(seeds) = &args.seeds {
             preset.seeds = seeds.clone();
         }

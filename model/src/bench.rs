@@ -66,14 +66,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Times `reps` training steps on `kernel` after `warmup` untimed ones.
-pub fn bench_train(
-    cfg: &ModelConfig,
-    kernel: Kernel,
-    rows: usize,
-    warmup: usize,
-    reps: usize,
-) -> BenchRecord {
+/// How many steps are run untimed, then timed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Timing {
+    /// Untimed steps first.
+    pub warmup: usize,
+    /// Timed steps after them.
+    pub reps: usize,
+}
+
+/// Times `t.reps` training steps on `kernel` after `t.warmup` untimed ones.
+pub fn bench_train(cfg: &ModelConfig, kernel: Kernel, rows: usize, t: Timing) -> BenchRecord {
+    let Timing { warmup, reps } = t;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng)
         .expect("valid bench config")
@@ -112,13 +116,8 @@ pub fn bench_train(
 /// Times `reps` eval-mode forward passes over `rows` contexts, as [`crate::Policy::act`] runs them
 /// ([`DecisionTransformer::forward_last`]). GFLOP/s still uses the full-forward count of the
 /// reference, so it is an effective rate.
-pub fn bench_infer(
-    cfg: &ModelConfig,
-    kernel: Kernel,
-    rows: usize,
-    warmup: usize,
-    reps: usize,
-) -> BenchRecord {
+pub fn bench_infer(cfg: &ModelConfig, kernel: Kernel, rows: usize, t: Timing) -> BenchRecord {
+    let Timing { warmup, reps } = t;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let model = DecisionTransformer::<f32>::new(cfg.clone(), &mut rng)
         .expect("valid bench config")
@@ -179,9 +178,10 @@ pub fn bench_suite(threads: usize, precisions: &[Precision]) -> Vec<BenchRecord>
             let kernel = precision.resolve();
             for prompt in [PromptKind::Dt, PromptKind::TaskLearnedDt { tokens: 5 }] {
                 let cfg = base.clone().prompt(prompt);
-                out.push(bench_train(&cfg, kernel, 560, 2, 7));
-                out.push(bench_train(&cfg, kernel, 16, 3, 20));
-                out.push(bench_infer(&cfg, kernel, 100, 5, 50));
+                let t = |warmup, reps| Timing { warmup, reps };
+                out.push(bench_train(&cfg, kernel, 560, t(2, 7)));
+                out.push(bench_train(&cfg, kernel, 16, t(3, 20)));
+                out.push(bench_infer(&cfg, kernel, 100, t(5, 50)));
             }
         }
         out

@@ -13,7 +13,7 @@ use crate::config::ModelConfig;
 use crate::error::{ModelError, Result};
 use crate::layers::{AttnDropout, CausalSelfAttention, Dropout, DropoutKey};
 use crate::loss::masked_mse;
-use crate::matmul::{col_sum_seq, gemm_abt_seq, gemm_atb_acc};
+use crate::matmul::{col_sum_seq, gemm_atb_acc, gemm_rows, view};
 use crate::params::{BlockParams, ParamIndex};
 use crate::precision::Kernel;
 use crate::prompt::{prompt_backward, prompt_forward};
@@ -454,7 +454,8 @@ impl<T: Scalar> DecisionTransformer<T> {
                     bp.ln_2
                         .layer
                         .forward_rows(ln_2, m2, r2, x_mid, w(&bp.ln_2.w), w(&bp.ln_2.b));
-                    gemm_abt_seq(kernel, fc, Accum::Replace, ln_2, w(&bp.fc.w), h, 4 * h);
+                    let fc_w = view(w(&bp.fc.w), 4 * h, h).transpose();
+                    gemm_rows(kernel, fc, Accum::Replace, ln_2, fc_w);
                     for row in fc.chunks_exact_mut(4 * h) {
                         for (v, &b) in row.iter_mut().zip(w(&bp.fc.b)) {
                             *v = (*v + b).max(T::ZERO);

@@ -52,7 +52,7 @@ mod workspace;
 
 pub use adamw::{AdamW, AdamWConfig, clip_grad_norm};
 pub use batch::{Batch, PromptBatch};
-pub use bench::{BenchRecord, bench_infer, bench_suite, bench_train, forward_flops};
+pub use bench::{BenchRecord, Timing, bench_infer, bench_suite, bench_train, forward_flops};
 pub use checkpoint::Checkpoint;
 pub use config::{ModelConfig, PromptKind};
 pub use cpu::CpuFeatures;

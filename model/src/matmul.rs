@@ -80,20 +80,13 @@ pub fn view_mut<T: Scalar>(s: &mut [T], rows: usize, cols: usize) -> MatMut<'_, 
     MatMut::from_row_major_slice_mut(s, rows, cols)
 }
 
-/// `out[r×n] (=|+=) a[r×k] · bᵀ` with `b` stored `[n×k]` (the Linear forward `x·Wᵀ`) on
-/// `r = a.len() / k` rows with `Par::Seq`: callers parallelise over row chunks themselves.
-pub fn gemm_abt_seq<T: Scalar>(
-    kernel: Kernel,
-    out: &mut [T],
-    acc: Accum,
-    a: &[T],
-    b: &[T],
-    k: usize,
-    n: usize,
-) {
+/// `out[r×n] (=|+=) a[r×k] · b` for any `[k×n]` view `b` (a weight `[n×k]` transposed for the
+/// Linear forward `x·Wᵀ`, as stored for its input gradient `dY·W`) on `r = a.len() / k` rows with
+/// `Par::Seq`: callers parallelise over row chunks themselves.
+pub fn gemm_rows<T: Scalar>(kernel: Kernel, out: &mut [T], acc: Accum, a: &[T], b: MatRef<'_, T>) {
+    let (k, n) = (b.nrows(), b.ncols());
     let r = a.len() / k.max(1);
-    let bt = view(b, n, k).transpose();
-    product(kernel, view_mut(out, r, n), acc, view(a, r, k), bt, T::ONE);
+    product(kernel, view_mut(out, r, n), acc, view(a, r, k), b, T::ONE);
 }
 
 /// `out[m×n] (=|+=) a[m×k] · b[k×n]`: the Linear input gradient `dY·W`.
@@ -115,28 +108,7 @@ pub fn gemm_ab<T: Scalar>(
     let rows = chunk_rows(m);
     out.par_chunks_mut(rows * n)
         .zip(a.par_chunks(rows * k))
-        .for_each(|(o, a)| gemm_ab_seq(kernel, o, acc, a, b, k, n));
-}
-
-/// Sequential [`gemm_ab`] (`Par::Seq`) on `a.len() / k` rows.
-pub fn gemm_ab_seq<T: Scalar>(
-    kernel: Kernel,
-    out: &mut [T],
-    acc: Accum,
-    a: &[T],
-    b: &[T],
-    k: usize,
-    n: usize,
-) {
-    let r = a.len() / k.max(1);
-    product(
-        kernel,
-        view_mut(out, r, n),
-        acc,
-        view(a, r, k),
-        view(b, k, n),
-        T::ONE,
-    );
+        .for_each(|(o, a)| gemm_rows(kernel, o, acc, a, view(b, k, n)));
 }
 
 /// `out[n×k] += aᵀ · b` with `a [m×n]`, `b [m×k]`: the Linear weight gradient `dYᵀ·X`, reduced
@@ -232,7 +204,7 @@ mod tests {
     ];
 
     #[test]
-    fn gemm_abt_seq_matches_naive_replace_and_add() {
+    fn gemm_rows_matches_naive_replace_and_add() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for (m, k, n) in SHAPES {
             let a = rand_vec(&mut rng, m * k);
@@ -240,10 +212,22 @@ mod tests {
             let c0 = rand_vec(&mut rng, m * n);
             let want = naive(m, n, k, |i, p| a[i * k + p], |p, j| b[j * k + p]);
             let mut out = c0.clone();
-            gemm_abt_seq(Kernel::F32, &mut out, Accum::Replace, &a, &b, k, n);
+            gemm_rows(
+                Kernel::F32,
+                &mut out,
+                Accum::Replace,
+                &a,
+                view(&b, n, k).transpose(),
+            );
             assert_close(&out, &want);
             let mut out = c0.clone();
-            gemm_abt_seq(Kernel::F32, &mut out, Accum::Add, &a, &b, k, n);
+            gemm_rows(
+                Kernel::F32,
+                &mut out,
+                Accum::Add,
+                &a,
+                view(&b, n, k).transpose(),
+            );
             let want_add: Vec<f64> = want.iter().zip(&c0).map(|(w, c)| w + c).collect();
             assert_close(&out, &want_add);
         }
@@ -292,9 +276,21 @@ mod tests {
                 |p, j| r(b[j * k + p]).abs(),
             );
             let mut got = vec![0.0f32; m * n];
-            gemm_abt_seq(Kernel::Bf16Portable, &mut got, Accum::Replace, &a, &b, k, n);
+            gemm_rows(
+                Kernel::Bf16Portable,
+                &mut got,
+                Accum::Replace,
+                &a,
+                view(&b, n, k).transpose(),
+            );
             let mut f32_out = vec![0.0f32; m * n];
-            gemm_abt_seq(Kernel::F32, &mut f32_out, Accum::Replace, &a, &b, k, n);
+            gemm_rows(
+                Kernel::F32,
+                &mut f32_out,
+                Accum::Replace,
+                &a,
+                view(&b, n, k).transpose(),
+            );
             for ((g, w), s) in got.iter().zip(&want).zip(&bound) {
                 let tol = k as f64 * f64::from(f32::EPSILON) * s;
                 assert!(

@@ -4,7 +4,7 @@
 //! memory: parameters, gradients and activations are slices supplied by the caller (the DT's
 //! flat parameter buffer, or a standalone MLP such as SAC's).
 
-use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_ab_seq, gemm_abt_seq, gemm_atb_acc};
+use crate::matmul::{chunk_rows, col_sum_acc, gemm_ab, gemm_atb_acc, gemm_rows, view};
 use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use faer::Accum;
@@ -69,7 +69,8 @@ impl Linear {
         for row in out.chunks_exact_mut(self.out) {
             row.copy_from_slice(bias);
         }
-        gemm_abt_seq(kernel, out, Accum::Add, inp, weight, self.inp, self.out);
+        let wt = view(weight, self.out, self.inp).transpose();
+        gemm_rows(kernel, out, Accum::Add, inp, wt);
     }
 
     /// Sequential input gradient `dinp = dout·W` (overwritten) on a block of rows.
@@ -80,15 +81,8 @@ impl Linear {
         dout: &[T],
         weight: &[T],
     ) {
-        gemm_ab_seq(
-            kernel,
-            dinp,
-            Accum::Replace,
-            dout,
-            weight,
-            self.out,
-            self.inp,
-        );
+        let w = view(weight, self.out, self.inp);
+        gemm_rows(kernel, dinp, Accum::Replace, dout, w);
     }
 
     /// Backward: `dweight += doutᵀ·inp`, `dbias += Σ_rows dout`, and if given `dinp = dout·W`

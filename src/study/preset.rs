@@ -128,8 +128,9 @@ impl Preset {
     /// H = 128, 3 layers, 1 head, K = 20, dropout 0.1, 16 segments per training task, the lr rule
     /// and warm-up fraction, the paper-size data, 20 final evaluation episodes per task, seeds
     /// 1, 6, 8, precision `auto`. Cut: the gradient steps ([`standard_steps`]) and the learning
-    /// curves (five evaluations per run at 10 episodes per unseen task, instead of every 500
-    /// iterations at 20). ML10 has no standard budget (see [`standard_steps`]).
+    /// curves (six evaluations per run, the fewest `eval::plateau` reads, at 10 episodes per
+    /// unseen task, instead of every 500 iterations at 20). ML10 has no standard budget (see
+    /// [`standard_steps`]).
     pub fn standard(problem: &str) -> anyhow::Result<Self> {
         let steps = standard_steps(problem)?;
         let iterations = steps / 10;
@@ -142,7 +143,7 @@ impl Preset {
             batch_per_task: 16,
             hidden: 128,
             layers: 3,
-            eval_every: iterations / 5,
+            eval_every: iterations / 6,
             curve_episodes: 10,
             test_episodes: 20,
             train_episodes: 20,
@@ -209,25 +210,25 @@ const STANDARD_BUDGET_S: f64 = 8.0 * 3600.0;
 /// (seconds per gradient step averaged over the five methods, seconds of evaluation per run).
 /// Step: the mean tokens per step of the five methods (16 segments × training tasks × the
 /// method's sequence length) at the 19 600 tokens/s the maze2d pilot's Task-Learned-DT trained
-/// at. Evaluation: maze2d as measured in its pilot (about 60 s per learning-curve point at 10
-/// episodes per unseen task, 300 s for the final 20 episodes on every task); the others from
+/// at. Evaluation: maze2d as measured in its pilot (about 60 s for each of the six learning-curve
+/// points at 10 episodes per unseen task, 300 s for the final 20 episodes on every task); the others from
 /// their episode counts and lengths at the ~1 700 env steps/s of a batched paper-size DT
 /// rollout (`mpdt bench eval`). Estimates except where measured; each study's report measures
 /// its own wall time.
 fn run_cost(problem: &str) -> Option<(f64, f64)> {
     Some(match problem {
-        "maze2d" => (1.26, 600.0),
-        "cheetah-vel" => (1.99, 150.0),
-        "ant-dir" => (2.56, 190.0),
-        "ml1-reach" | "ml1-push" => (2.71, 400.0),
-        "ml1-pick-place" => (2.49, 100.0),
+        "maze2d" => (1.26, 660.0),
+        "cheetah-vel" => (1.99, 160.0),
+        "ant-dir" => (2.56, 200.0),
+        "ml1-reach" | "ml1-push" => (2.71, 415.0),
+        "ml1-pick-place" => (2.49, 105.0),
         _ => return None,
     })
 }
 
 /// The standard preset's gradient steps on `problem`: the pilot's flat-from step, or fewer where
 /// fifteen runs of that length would not fit [`STANDARD_BUDGET_S`], rounded down to a multiple
-/// of 50 (five curve points on whole iterations of 10 steps). ML10 has none: a paper-size step
+/// of 60 (six curve points on whole iterations of 10 steps). ML10 has none: a paper-size step
 /// over its 450 training tasks costs about 27 s and its final evaluation covers 500 tasks, so
 /// nine runs (three methods × three seeds) of even 100 steps do not fit eight hours.
 pub fn standard_steps(problem: &str) -> anyhow::Result<u64> {
@@ -239,7 +240,7 @@ pub fn standard_steps(problem: &str) -> anyhow::Result<u64> {
         );
     };
     let fit = ((STANDARD_BUDGET_S / STANDARD_RUNS - eval_s) / step_s) as u64;
-    Ok(PILOT_FLAT_STEPS.min(fit) / 50 * 50)
+    Ok(PILOT_FLAT_STEPS.min(fit) / 60 * 60)
 }
 
 #[cfg(test)]
@@ -280,6 +281,11 @@ mod tests {
                 "{problem}: {steps}"
             );
             assert_eq!(p.iterations.unwrap() % p.eval_every, 0, "{problem}");
+            let points = p.iterations.unwrap() / p.eval_every;
+            assert!(
+                points as usize >= eval::plateau::MIN_POINTS,
+                "{problem}: {points}"
+            );
             let (step_s, eval_s) = run_cost(problem).unwrap();
             let wall = STANDARD_RUNS * (steps as f64 * step_s + eval_s);
             assert!(wall <= STANDARD_BUDGET_S, "{problem}: {wall} s");

@@ -196,8 +196,7 @@ impl Preset {
 /// Gradient steps after which the unseen-task learning curves are flat in the maze2d pilot
 /// (`mpdt reproduce --env maze2d --preset pilot`, seed 1, a curve point every 200 steps, read
 /// with `eval::plateau`): Task-Learned-DT from step 1 000, Task-DT and Trajectory-DT from 1 400,
-/// Pure-Learned-DT from 1 600. DT's run had not finished when this was set; it can only raise
-/// the value, and every problem's budget already caps below it.
+/// Pure-Learned-DT from 1 600, DT from 1 400; every problem's budget caps below it.
 pub const PILOT_FLAT_STEPS: u64 = 1600;
 
 /// Runs of a standard study: five methods × three seeds.

@@ -25,7 +25,7 @@ pub enum Precision {
     F32,
     /// bf16 operands with f32 accumulation in the linear and attention products.
     Bf16,
-    /// bf16 where the CPU has a bf16 kernel mpdt implements, f32 otherwise.
+    /// bf16 where this CPU has a bf16 kernel faster than f32 (none exists yet), f32 otherwise.
     Auto,
 }
 

@@ -228,14 +228,21 @@ fn run_cost(problem: &str) -> Option<(f64, f64)> {
 /// The standard preset's gradient steps on `problem`: the pilot's flat-from step, or fewer where
 /// fifteen runs of that length would not fit [`STANDARD_BUDGET_S`], rounded down to a multiple
 /// of 60 (six curve points on whole iterations of 10 steps). ML10 has none: a paper-size step
-/// over its 450 training tasks costs about 27 s and its final evaluation covers 500 tasks, so
+/// over its 450 training tasks costs about 27 s (estimated as [`run_cost`] does: 7 200 segments of
+/// the three methods' mean sequence length at 19 600 tokens/s) and its final evaluation covers
+/// 500 tasks, so
 /// nine runs (three methods × three seeds) of even 100 steps do not fit eight hours.
 pub fn standard_steps(problem: &str) -> anyhow::Result<u64> {
     let Some((step_s, eval_s)) = run_cost(problem) else {
+        let why = if problem == "ml10" {
+            "its paper-size step over 450 training tasks costs about 27 s and its final \
+             evaluation covers 500 tasks, so nine runs do not fit"
+        } else {
+            "no run cost has been measured or estimated for it"
+        };
         anyhow::bail!(
-            "--preset standard: no eight-hour budget for {problem} (ML10's paper-size step over \
-             450 training tasks costs about 27 s and its final evaluation covers 500 tasks, so \
-             nine runs do not fit; use --preset quick or paper)"
+            "--preset standard: no eight-hour budget for {problem} ({why}); use --preset quick \
+             or paper"
         );
     };
     let fit = ((STANDARD_BUDGET_S / STANDARD_RUNS - eval_s) / step_s) as u64;
@@ -290,6 +297,16 @@ mod tests {
             assert!(wall <= STANDARD_BUDGET_S, "{problem}: {wall} s");
         }
         let err = Preset::named("standard", "ml10").unwrap_err().to_string();
-        assert!(err.contains("ml10") && err.contains("eight-hour"), "{err}");
+        assert!(
+            err.contains("ml10") && err.contains("eight-hour") && err.contains("450 training"),
+            "{err}"
+        );
+        let err = Preset::named("standard", "ml1-door")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("ml1-door") && !err.contains("450 training"),
+            "{err}"
+        );
     }
 }

@@ -226,9 +226,9 @@ fn run_cost(problem: &str) -> Option<(f64, f64)> {
 }
 
 /// The standard preset's gradient steps on `problem`: the pilot's flat-from step, or fewer where
-/// fifteen runs of that length would not fit [`STANDARD_BUDGET_S`], rounded down to a multiple
+/// fifteen runs of that length would not fit `STANDARD_BUDGET_S`, rounded down to a multiple
 /// of 60 (six curve points on whole iterations of 10 steps). ML10 has none: a paper-size step
-/// over its 450 training tasks costs about 27 s (estimated as [`run_cost`] does: 7 200 segments of
+/// over its 450 training tasks costs about 27 s (estimated as `run_cost` does: 7 200 segments of
 /// the three methods' mean sequence length at 19 600 tokens/s) and its final evaluation covers
 /// 500 tasks, so
 /// nine runs (three methods × three seeds) of even 100 steps do not fit eight hours.

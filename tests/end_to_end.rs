@@ -289,6 +289,19 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
         "{text}"
     );
     assert!(text.contains("| +4.66 |"), "{text}");
+    // the five problems without a study are named, each with the command that makes one
+    assert!(text.contains("## Problems not in this report"), "{text}");
+    assert!(
+        text.contains(
+            "| ML10 | no `smoke` study of it was given (`mpdt reproduce --env ml10 --preset \
+             smoke --out DIR`, then pass DIR) |"
+        ),
+        "{text}"
+    );
+    assert!(
+        !text.contains("| Maze2D | no"),
+        "a problem with a study is not absent"
+    );
     let scores = StudyResults::load(&merged.with_extension("json")).unwrap();
     let ids: Vec<&str> = scores.problems.iter().map(|p| p.id.as_str()).collect();
     assert_eq!(ids, ["cheetah-vel", "maze2d"]);

@@ -64,6 +64,10 @@ pub struct Report {
     pub stage_times: Vec<StageTime>,
     /// (component, version) pairs: crate version, commit, rustc, ...
     pub versions: Vec<(String, String)>,
+    /// (problem, why) for each problem the report leaves out, so a reader of a combined report
+    /// sees what is missing and why rather than a shorter table.
+    #[serde(default)]
+    pub absent: Vec<(String, String)>,
 }
 
 /// Where [`Report::write`] put its files.
@@ -221,6 +225,7 @@ impl Report {
             hyperparameters: Vec::new(),
             stage_times: Vec::new(),
             versions: Vec::new(),
+            absent: Vec::new(),
         }
     }
 
@@ -254,6 +259,12 @@ impl Report {
             stage: stage.into(),
             seconds,
         });
+        self
+    }
+
+    /// Names a problem the report does not cover, with the reason.
+    pub fn absent(mut self, problem: impl Into<String>, why: impl Into<String>) -> Self {
+        self.absent.push((problem.into(), why.into()));
         self
     }
 
@@ -297,6 +308,10 @@ impl Report {
             .collect();
         if !compared.is_empty() {
             comparison(&mut out, &compared);
+        }
+        if !self.absent.is_empty() {
+            out.push_str("\n## Problems not in this report\n\n");
+            key_value_table(&mut out, ("problem", "why"), &self.absent);
         }
         for p in problems.iter().filter(|p| !p.unseen.is_empty()) {
             unseen_details(&mut out, p);

@@ -9,6 +9,7 @@ use clap::Args;
 use eval::record::slug;
 use eval::{Method, PlotFiles, Report, StudyResults};
 
+use mpdt::study::preset::Preset;
 use mpdt::study::report::{StudyInfo, versions};
 
 /// Options of `mpdt report`.
@@ -76,6 +77,31 @@ fn study_films(dir: &Path, info: &StudyInfo) -> anyhow::Result<Vec<(String, Path
     Ok(films)
 }
 
+/// Every registered problem `study` lacks, as (name, why): the preset's refusal where the
+/// studies' one preset has no budget for it (ML10 under `standard`), else the command that
+/// would make its study.
+fn absent(study: &StudyResults, presets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+    let mut rows = Vec::new();
+    for id in physics_envs::problem_ids() {
+        if study.problems.iter().any(|p| p.id == id) {
+            continue;
+        }
+        let name = physics_envs::problem(id)?.spec().name.clone();
+        let why = match presets {
+            [preset] => match Preset::named(preset, id) {
+                Err(refusal) => format!("{refusal:#}"),
+                Ok(_) => format!(
+                    "no `{preset}` study of it was given (`mpdt reproduce --env {id} --preset \
+                     {preset} --out DIR`, then pass DIR)"
+                ),
+            },
+            _ => "no study of it was given".to_string(),
+        };
+        rows.push((name, why));
+    }
+    Ok(rows)
+}
+
 /// `mpdt report`.
 pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
     let out_dir = args
@@ -96,8 +122,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
     for (k, v) in versions() {
         report = report.version(k, v);
     }
+    let mut presets = Vec::new();
     for dir in &args.studies {
         let (info, results) = load_study(dir)?;
+        if !presets.contains(&info.preset) {
+            presets.push(info.preset.clone());
+        }
         let problem = results
             .problems
             .into_iter()
@@ -149,6 +179,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             .version(format!("{name} study (build commit)"), info.commit);
         report.study.problems.push(problem);
     }
+    for (problem, why) in absent(&report.study, &presets)? {
+        report = report.absent(problem, why);
+    }
     let files = report.write_as(&args.out)?;
     println!(
         "wrote {} and {} from {} studies",
@@ -157,4 +190,28 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         report.study.problems.len()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absent_problems_carry_the_presets_refusal_or_the_command() {
+        let standard = absent(&StudyResults::default(), &["standard".into()]).unwrap();
+        assert_eq!(standard.len(), physics_envs::problem_ids().len());
+        let (name, why) = standard.iter().find(|(n, _)| n == "ML10").unwrap();
+        assert!(
+            why.contains("no eight-hour budget for ml10"),
+            "{name}: {why}"
+        );
+        let (_, maze) = standard.iter().find(|(n, _)| n == "Maze2D").unwrap();
+        assert!(maze.contains("--env maze2d --preset standard"), "{maze}");
+        let mixed = absent(&StudyResults::default(), &["quick".into(), "smoke".into()]).unwrap();
+        assert!(
+            mixed
+                .iter()
+                .all(|(_, why)| why == "no study of it was given")
+        );
+    }
 }

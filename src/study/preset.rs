@@ -42,6 +42,8 @@ pub struct Preset {
     pub seeds: Vec<u64>,
     /// Arithmetic of the DT's products ([`Precision`]).
     pub precision: Precision,
+    /// Why the schedule has this many gradient steps, for the report's settings table.
+    pub steps_chosen_by: String,
 }
 
 impl Preset {
@@ -65,6 +67,7 @@ impl Preset {
             train_episodes: 20,
             seeds: vec![1, 6, 8],
             precision: Precision::F32,
+            steps_chosen_by: "the paper's schedule (appendix, Hyperparameters)".into(),
         }
     }
 
@@ -94,6 +97,7 @@ impl Preset {
             train_episodes: 4,
             seeds: vec![1],
             precision: Precision::F32,
+            steps_chosen_by: "a laptop budget: maze2d in at most 20 minutes on two cores".into(),
         }
     }
 
@@ -121,6 +125,9 @@ impl Preset {
             train_episodes: 20,
             seeds: vec![1],
             precision: Precision::F32,
+            steps_chosen_by: "long enough for every method's maze2d curve to flatten, read \
+                              with eval::plateau; about twice a standard run"
+                .into(),
         }
     }
 
@@ -149,6 +156,7 @@ impl Preset {
             train_episodes: 20,
             seeds: vec![1, 6, 8],
             precision: Precision::Auto,
+            steps_chosen_by: standard_steps_chosen_by(steps),
         })
     }
 
@@ -171,6 +179,7 @@ impl Preset {
             train_episodes: 1,
             seeds: vec![1, 6],
             precision: Precision::F32,
+            steps_chosen_by: "the fewest that run every stage (tests only)".into(),
         }
     }
 
@@ -249,6 +258,22 @@ pub fn standard_steps(problem: &str) -> anyhow::Result<u64> {
     Ok(PILOT_FLAT_STEPS.min(fit) / 60 * 60)
 }
 
+/// The standard preset's reason for `steps`: the pilot's flat-from step, or the budget's cap.
+fn standard_steps_chosen_by(steps: u64) -> String {
+    let pilot = format!(
+        "the maze2d pilot's curves are flat from step {PILOT_FLAT_STEPS} (the latest of its five \
+         methods by eval::plateau; docs/results/maze2d-pilot.md)"
+    );
+    if steps == PILOT_FLAT_STEPS {
+        pilot
+    } else {
+        format!(
+            "{pilot}; {steps}, the most (in multiples of 60) that fit fifteen runs in eight \
+             hours on two cores"
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,6 +320,13 @@ mod tests {
             let (step_s, eval_s) = run_cost(problem).unwrap();
             let wall = STANDARD_RUNS * (steps as f64 * step_s + eval_s);
             assert!(wall <= STANDARD_BUDGET_S, "{problem}: {wall} s");
+            // every standard problem's budget caps the pilot's step, and the report says so
+            assert!(
+                p.steps_chosen_by.contains("flat from step 1600")
+                    && p.steps_chosen_by.contains(&format!("; {steps}, the most")),
+                "{problem}: {}",
+                p.steps_chosen_by
+            );
         }
         let err = Preset::named("standard", "ml10").unwrap_err().to_string();
         assert!(

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::evaluate::rollouts_dir;
 use super::plan::{ABLATION_QUALITIES, Ablation, RunSpec};
 use super::reproduce::Study;
-use super::train::load_run_config;
+use super::train::{RunConfig, load_run_config, run_kernel};
 
 /// Stage wall times: the study's (data generation) in `OUT/stages.json`, each run's (train,
 /// eval) in the run's own `stages.json`.
@@ -63,6 +63,28 @@ pub struct StudyInfo {
     pub wall_seconds: f64,
     /// The commit the binary that wrote the report was built from.
     pub commit: String,
+}
+
+/// The runs' precision and the kernels they started on (each distinct one once); a run started
+/// before kernels were recorded is named as resolved on the CPU writing the report.
+fn products(configs: &[RunConfig]) -> String {
+    let mut rows: Vec<String> = configs
+        .iter()
+        .map(|c| {
+            let precision = c.train.precision;
+            match &c.kernel {
+                Some(kernel) => format!("{} → {kernel}", precision.name()),
+                None => format!(
+                    "{} → {} (not recorded by the run; resolved where this report was written)",
+                    precision.name(),
+                    run_kernel(precision)
+                ),
+            }
+        })
+        .collect();
+    rows.sort_unstable();
+    rows.dedup();
+    rows.join("; ")
 }
 
 /// The curve labels of an ablation over the training data: each method on each of `data`.
@@ -298,13 +320,8 @@ impl<'a> StudyReport<'a> {
                 .hyperparameter("rtg scale", config.train.rtg_scale)
                 .hyperparameter("state statistics", "training tasks only")
                 .hyperparameter(
-                    "products: precision → kernel (on the CPU writing this report)",
-                    format!(
-                        "{} → {} ({})",
-                        config.train.precision.name(),
-                        config.train.precision.resolve().name(),
-                        model::CpuFeatures::detect().names()
-                    ),
+                    "products: precision → kernel (CPU features)",
+                    products(&configs),
                 );
         }
         let m = self.dataset.manifest();

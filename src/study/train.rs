@@ -123,6 +123,21 @@ pub struct RunConfig {
     /// in runs started before it was recorded). A resumed run keeps it; it is not a setting.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub build_commit: Option<String>,
+    /// The kernel the DT's products ran on when the run started and the CPU features it was
+    /// chosen from ([`run_kernel`]; absent in runs started before it was recorded), so a report
+    /// says what trained the run rather than what the CPU writing the report would pick. A
+    /// resumed run keeps it; it is not a setting.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
+}
+
+/// What [`RunConfig::kernel`] records for `precision` on this CPU: `KERNEL (CPU features)`.
+pub fn run_kernel(precision: Precision) -> String {
+    format!(
+        "{} ({})",
+        precision.resolve().name(),
+        model::CpuFeatures::detect().names()
+    )
 }
 
 /// The run's configuration file.
@@ -219,6 +234,7 @@ pub fn run_config(args: &TrainOptions, dataset: &Dataset) -> anyhow::Result<RunC
         eval_episodes: args.eval_episodes,
         train,
         build_commit: Some(data_gen::BUILD_COMMIT.to_string()),
+        kernel: Some(run_kernel(args.precision)),
     })
 }
 
@@ -254,6 +270,7 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
         let existing = load_run_config(run)?;
         let settings = RunConfig {
             build_commit: existing.build_commit.clone(),
+            kernel: existing.kernel.clone(),
             ..config.clone()
         };
         anyhow::ensure!(
@@ -261,6 +278,15 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
             "{} was started with different settings; use a new --out or the original options",
             path.display()
         );
+        if let (Some(then), Some(now)) = (&existing.kernel, &config.kernel)
+            && then != now
+        {
+            eprintln!(
+                "warning: {} started on {then} and resumes on {now}: its weights are no longer \
+                 those of one kernel",
+                run.display()
+            );
+        }
         return Ok(());
     }
     let text = toml::to_string(config).context("serialising the run configuration")?;
@@ -398,10 +424,15 @@ mod tests {
         assert_eq!(config.build_commit.as_deref(), Some(data_gen::BUILD_COMMIT));
         let text = std::fs::read(config_path(&run)).unwrap();
 
-        // Another build resumes the run and the file keeps the commit that started it; other
-        // settings are refused.
+        // Another build (or CPU) resumes the run and the file keeps the commit and kernel that
+        // started it; other settings are refused.
+        assert_eq!(
+            config.kernel.as_deref(),
+            Some(run_kernel(config.train.precision).as_str())
+        );
         let other_build = RunConfig {
             build_commit: Some("0000000".into()),
+            kernel: Some("amx (amx_bf16)".into()),
             ..config.clone()
         };
         prepare_run_dir(&run, &other_build).unwrap();

@@ -113,6 +113,26 @@ fn maze2d_study_end_to_end() {
     reproduce(&out);
     assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
 
+    // Carried to a fresh machine without checkpoints or data: the study regenerates its data,
+    // counts the carried runs as finished and rewrites the same numbers.
+    let carried = root.path().join("carried");
+    carry(&["save", out.to_str().unwrap(), carried.to_str().unwrap()]);
+    let moved = root.path().join("study-before");
+    std::fs::rename(&out, &moved).unwrap();
+    carry(&["restore", carried.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(
+        !out.join("runs/maze2d__dt__s1/checkpoint.safetensors")
+            .exists()
+    );
+    reproduce(&out);
+    assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
+    assert!(
+        !out.join("runs/maze2d__dt__s1/checkpoint.safetensors")
+            .exists()
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+    std::fs::rename(&moved, &out).unwrap();
+
     // Split into jobs as a cluster runs it — data, two shards at once, report — the study's
     // scores and every checkpoint equal the single process's byte for byte.
     let sharded = root.path().join("sharded");
@@ -149,6 +169,17 @@ fn maze2d_study_end_to_end() {
             |dir: &Path| std::fs::read(dir.join("runs").join(id).join("checkpoint.safetensors"));
         assert_eq!(ck(&sharded).unwrap(), ck(&out).unwrap(), "{id}");
     }
+}
+
+/// `scripts/carry_runs.sh ARGS`, which must succeed.
+fn carry(args: &[&str]) {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/carry_runs.sh");
+    let status = Command::new("bash")
+        .arg(script)
+        .args(args)
+        .status()
+        .unwrap();
+    assert!(status.success(), "carry_runs.sh {args:?} failed");
 }
 
 /// `mpdt reproduce --preset smoke --env maze2d --out OUT ARGS` as a command.

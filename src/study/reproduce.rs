@@ -24,7 +24,9 @@ use super::plan::{
 use super::preset::Preset;
 use super::progress::{bar, sac_bars};
 use super::report::{StageTimes, StudyReport, load_stages, stages_path};
-use super::train::{RunConfig, TrainOptions, run_config, train_run};
+use super::train::{
+    RunConfig, TrainOptions, check_settings, check_trained_on, run_config, train_run,
+};
 
 /// The methods the paper compares on `problem` (those with an unseen-task score in its
 /// tables), or all five for a problem the paper does not have.
@@ -428,10 +430,6 @@ fn timed<T>(
 /// stage times go to the run's own `stages.json`, so parallel shards never share a file.
 fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()> {
     let _lock = DirLock::try_acquire(&spec.dir)?;
-    if finished(&spec.dir)?.is_some() {
-        eprintln!("{}: finished, skipped", spec.dir.display());
-        return Ok(());
-    }
     // an ablation's run on other data (medium, random, delayed): its own prompts and reward
     let data = study.run_data(spec);
     let own = (data != study.expert_dir())
@@ -439,6 +437,13 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
         .transpose()?;
     let dataset = own.as_ref().unwrap_or(expert);
     let config: RunConfig = run_config(&study.train_args(spec), dataset)?;
+    if finished(&spec.dir)?.is_some() {
+        // a finished run counts only if it is this study's run (it may have been carried in)
+        check_settings(&spec.dir, &config)?;
+        check_trained_on(&spec.dir, dataset)?;
+        eprintln!("{}: finished, skipped", spec.dir.display());
+        return Ok(());
+    }
     // the run's references are the study's expert data (`Study::train_args`)
     let refs = config.refs.as_ref().map(|_| expert);
     let name = spec.id();

@@ -267,17 +267,7 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
     std::fs::create_dir_all(run).with_context(|| format!("creating {}", run.display()))?;
     let path = config_path(run);
     if path.exists() {
-        let existing = load_run_config(run)?;
-        let settings = RunConfig {
-            build_commit: existing.build_commit.clone(),
-            kernel: existing.kernel.clone(),
-            ..config.clone()
-        };
-        anyhow::ensure!(
-            existing == settings,
-            "{} was started with different settings; use a new --out or the original options",
-            path.display()
-        );
+        let existing = check_settings(run, config)?;
         if let (Some(then), Some(now)) = (&existing.kernel, &config.kernel)
             && then != now
         {
@@ -291,6 +281,56 @@ pub fn prepare_run_dir(run: &Path, config: &RunConfig) -> anyhow::Result<()> {
     }
     let text = toml::to_string(config).context("serialising the run configuration")?;
     data_gen::dataset::write_atomic(&path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Reads `RUN/config.toml` and checks that it holds the settings of `config` (the build and
+/// kernel that started the run are records, not settings), so a run is never resumed, or
+/// counted as finished, under other options than it was started with.
+pub fn check_settings(run: &Path, config: &RunConfig) -> anyhow::Result<RunConfig> {
+    let existing = load_run_config(run)?;
+    let settings = RunConfig {
+        build_commit: existing.build_commit.clone(),
+        kernel: existing.kernel.clone(),
+        ..config.clone()
+    };
+    anyhow::ensure!(
+        existing == settings,
+        "{} was started with different settings; use a new --out or the original options",
+        config_path(run).display()
+    );
+    Ok(existing)
+}
+
+/// Checks that the run was trained on `dataset`: the manifest kept in `RUN/eval-data` lists
+/// the same files with the same sha256 sums. A finished run carried to another machine
+/// without its data (`scripts/carry_runs.sh`) is thus only counted where the data
+/// regenerated from the seed are the same bytes.
+pub fn check_trained_on(run: &Path, dataset: &Dataset) -> anyhow::Result<()> {
+    let kept = Dataset::open(eval_data_path(run))?;
+    let (kept, here) = (&kept.manifest().tasks, &dataset.manifest().tasks);
+    for (then, now) in kept.iter().zip(here) {
+        anyhow::ensure!(
+            then.index == now.index && then.sha256 == now.sha256,
+            "{}: trained on other data than {} (task {}: {} {} there, {} {} here); \
+             regenerate the data with the run's build or remove the run",
+            run.display(),
+            dataset.dir().display(),
+            now.index,
+            then.file,
+            then.sha256,
+            now.file,
+            now.sha256
+        );
+    }
+    anyhow::ensure!(
+        kept.len() == here.len(),
+        "{}: trained on {} tasks, {} has {}",
+        run.display(),
+        kept.len(),
+        dataset.dir().display(),
+        here.len()
+    );
     Ok(())
 }
 
@@ -448,5 +488,37 @@ mod tests {
                 assert!(format!("{e:#}").contains("config.toml"), "{e:#}");
             }
         });
+    }
+
+    /// A finished run is counted only on the data it was trained on: the manifest kept in
+    /// `RUN/eval-data` must list the dataset's own files and sums.
+    #[test]
+    fn a_run_is_tied_to_the_data_it_was_trained_on() {
+        let root = tempfile::tempdir().unwrap();
+        let dataset = |name: &str, seed: u64| {
+            let dir = root.path().join(name);
+            let cfg = GenConfig::new("maze2d", Quality::Expert)
+                .episodes(1)
+                .prompt_episodes(1)
+                .random_episodes(1)
+                .seed(seed);
+            generate(&cfg, &dir, &ProgressBar::hidden()).unwrap();
+            Dataset::open(&dir).unwrap()
+        };
+        let (same, other) = (dataset("a", 1), dataset("b", 2));
+        let run = root.path().join("run");
+        same.copy_for_evaluation(&eval_data_path(&run), false)
+            .unwrap();
+        check_trained_on(&run, &same).unwrap();
+        let regenerated = dataset("a-again", 1);
+        check_trained_on(&run, &regenerated).unwrap();
+        let err = format!("{:#}", check_trained_on(&run, &other).unwrap_err());
+        assert!(
+            err.contains("trained on other data") && err.contains("run"),
+            "{err}"
+        );
+        let empty = root.path().join("no-run");
+        let err = format!("{:#}", check_trained_on(&empty, &same).unwrap_err());
+        assert!(err.contains("manifest.json"), "{err}");
     }
 }

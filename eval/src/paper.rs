@@ -75,6 +75,33 @@ pub fn paper_ablation(
     Some(MeanStd { mean, std, n: 3 })
 }
 
+impl AblationTable {
+    /// The name `mpdt reproduce --ablation` and a study's `data_ablation` give it.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::DataQuality => "data-quality",
+            Self::SparseReward => "sparse-reward",
+        }
+    }
+
+    /// The table named `id` ([`Self::id`]), if any.
+    pub fn from_id(id: &str) -> Option<Self> {
+        [Self::DataQuality, Self::SparseReward]
+            .into_iter()
+            .find(|t| t.id() == id)
+    }
+
+    /// The problems the paper's table has rows for, by id.
+    pub fn paper_problems(self) -> Vec<&'static str> {
+        let file = file();
+        let cells = match self {
+            Self::DataQuality => &file.data_quality,
+            Self::SparseReward => &file.sparse_reward,
+        };
+        cells.keys().map(String::as_str).collect()
+    }
+}
+
 /// The paper's table a problem's unseen-task scores appear in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum PaperTable {
@@ -131,6 +158,13 @@ mod tests {
         assert_eq!((medium.mean, medium.std), (16.58, 3.72));
         assert!(paper_ablation(dq, "cheetah-vel", "random", Method::Dt).is_none());
         let sr = AblationTable::SparseReward;
+        assert_eq!(dq.paper_problems(), ["cheetah-vel"]);
+        assert_eq!(
+            sr.paper_problems(),
+            ["ant-dir", "cheetah-vel", "ml1-pick-place"]
+        );
+        assert_eq!(AblationTable::from_id(sr.id()), Some(sr));
+        assert_eq!(AblationTable::from_id("prompt-length"), None);
         let ant = paper_ablation(sr, "ant-dir", "delayed", Method::TaskLearnedDt).unwrap();
         assert_eq!((ant.mean, ant.std), (102.15, 1.92));
     }

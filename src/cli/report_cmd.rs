@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use eval::record::slug;
-use eval::{Method, PlotFiles, Report, StudyResults};
+use eval::{AblationTable, Method, PlotFiles, Report, StudyResults};
 
 use mpdt::study::preset::Preset;
 use mpdt::study::report::{StudyInfo, versions};
@@ -77,12 +77,22 @@ fn study_films(dir: &Path, info: &StudyInfo) -> anyhow::Result<Vec<(String, Path
     Ok(films)
 }
 
-/// Every registered problem `study` lacks, as (name, why): the preset's refusal where the
-/// studies' one preset has no budget for it (ML10 under `standard`), else the command that
+/// Every problem `study` lacks, as (name, why): of the registered problems, or of the paper's
+/// table when every study is one data ablation (`ablation`). Why: the preset's refusal where
+/// the studies' one preset has no budget for it (ML10 under `standard`), else the command that
 /// would make its study.
-fn absent(study: &StudyResults, presets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+fn absent(
+    study: &StudyResults,
+    presets: &[String],
+    ablation: Option<AblationTable>,
+) -> anyhow::Result<Vec<(String, String)>> {
+    let expected = match ablation {
+        Some(table) => table.paper_problems(),
+        None => physics_envs::problem_ids(),
+    };
+    let flag = ablation.map_or(String::new(), |t| format!(" --ablation {}", t.id()));
     let mut rows = Vec::new();
-    for id in physics_envs::problem_ids() {
+    for id in expected {
         if study.problems.iter().any(|p| p.id == id) {
             continue;
         }
@@ -92,7 +102,7 @@ fn absent(study: &StudyResults, presets: &[String]) -> anyhow::Result<Vec<(Strin
                 Err(refusal) => format!("{refusal:#}"),
                 Ok(_) => format!(
                     "no `{preset}` study of it was given (`mpdt reproduce --env {id} --preset \
-                     {preset} --out DIR`, then pass DIR)"
+                     {preset}{flag} --out DIR`, then pass DIR)"
                 ),
             },
             _ => "no study of it was given".to_string(),
@@ -123,10 +133,14 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         report = report.version(k, v);
     }
     let mut presets = Vec::new();
+    let mut ablations = Vec::new();
     for dir in &args.studies {
         let (info, results) = load_study(dir)?;
         if !presets.contains(&info.preset) {
             presets.push(info.preset.clone());
+        }
+        if !ablations.contains(&info.data_ablation) {
+            ablations.push(info.data_ablation.clone());
         }
         let problem = results
             .problems
@@ -179,7 +193,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             .version(format!("{name} study (build commit)"), info.commit);
         report.study.problems.push(problem);
     }
-    for (problem, why) in absent(&report.study, &presets)? {
+    // a report of one data ablation misses only the problems of the paper's ablation table
+    let ablation = match ablations.as_slice() {
+        [Some(id)] => AblationTable::from_id(id),
+        _ => None,
+    };
+    for (problem, why) in absent(&report.study, &presets, ablation)? {
         report = report.absent(problem, why);
     }
     let files = report.write_as(&args.out)?;
@@ -198,7 +217,7 @@ mod tests {
 
     #[test]
     fn absent_problems_carry_the_presets_refusal_or_the_command() {
-        let standard = absent(&StudyResults::default(), &["standard".into()]).unwrap();
+        let standard = absent(&StudyResults::default(), &["standard".into()], None).unwrap();
         assert_eq!(standard.len(), physics_envs::problem_ids().len());
         let (name, why) = standard.iter().find(|(n, _)| n == "ML10").unwrap();
         assert!(
@@ -207,11 +226,35 @@ mod tests {
         );
         let (_, maze) = standard.iter().find(|(n, _)| n == "Maze2D").unwrap();
         assert!(maze.contains("--env maze2d --preset standard"), "{maze}");
-        let mixed = absent(&StudyResults::default(), &["quick".into(), "smoke".into()]).unwrap();
+        let mixed = absent(
+            &StudyResults::default(),
+            &["quick".into(), "smoke".into()],
+            None,
+        )
+        .unwrap();
         assert!(
             mixed
                 .iter()
                 .all(|(_, why)| why == "no study of it was given")
+        );
+        // one data ablation: only the paper's table's problems, with the ablation's command
+        let sparse = absent(
+            &StudyResults::default(),
+            &["quick".into()],
+            Some(AblationTable::SparseReward),
+        )
+        .unwrap();
+        let names: Vec<&str> = sparse.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            ["Ant-Direction", "Cheetah-Velocity", "ML1-Pick-Place"]
+        );
+        assert!(
+            sparse[0]
+                .1
+                .contains("--env ant-dir --preset quick --ablation sparse-reward --out DIR"),
+            "{}",
+            sparse[0].1
         );
     }
 }

@@ -348,8 +348,8 @@ impl<'a> StudyReport<'a> {
             methods: study.methods.iter().map(|m| m.id().to_string()).collect(),
             ablation: study.ablation == Some(Ablation::PromptLength),
             data_ablation: match study.ablation {
-                Some(Ablation::DataQuality) => Some("data-quality".into()),
-                Some(Ablation::SparseReward) => Some("sparse-reward".into()),
+                Some(Ablation::DataQuality) => Some(AblationTable::DataQuality.id().into()),
+                Some(Ablation::SparseReward) => Some(AblationTable::SparseReward.id().into()),
                 _ => None,
             },
             curves: curves_stem.to_string(),

@@ -18,7 +18,11 @@ from=${2:?$usage}
 to=${3:?$usage}
 files=(config.toml metrics.jsonl results.json stages.json)
 
-finished() { grep -q '"test"' "$1/results.json" 2>/dev/null && grep -q '"train"' "$1/results.json"; }
+# a run is finished when results.json holds both splits, the rule `mpdt reproduce` applies
+finished() {
+    python3 -c 'import json, sys; sys.exit(not {"test", "train"} <= json.load(open(sys.argv[1])).keys())' \
+        "$1/results.json" 2>/dev/null
+}
 
 case $mode in
 save)

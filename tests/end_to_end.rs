@@ -154,6 +154,21 @@ fn maze2d_study_end_to_end() {
         missing.contains("not finished: maze2d__task-learned-dt__s1"),
         "{missing}"
     );
+    // A deadline already passed: the first run starts (no finished run says how long one
+    // takes), the other nine wait, no report is written, and the shards train only the rest.
+    let o = reproduce_cmd(&sharded, &["--stop-by", "0s"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("--stop-by: 9 run(s) not started"), "{err}");
+    assert!(
+        sharded
+            .join("runs/maze2d__task-learned-dt__s1/results.json")
+            .exists()
+    );
+    assert!(!sharded.join("runs/maze2d__task-dt__s1").exists(), "{err}");
+    assert!(!sharded.join("results.json").exists());
     let shards: Vec<_> = ["1/2", "2/2"]
         .iter()
         .map(|k| reproduce_cmd(&sharded, &["--shard", k]).spawn().unwrap())

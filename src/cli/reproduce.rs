@@ -1,8 +1,10 @@
 //! `mpdt reproduce`: [`mpdt::study::Study`] from the flags; `--plan` prints its jobs,
 //! `--shard` and `--only` run a part of it.
 
+use std::time::Duration;
+
 use clap::Args;
-use mpdt::study::{Part, Shard, Study, StudyOptions};
+use mpdt::study::{Deadline, Part, Shard, Study, StudyOptions};
 
 /// Options of `mpdt reproduce`: the study, and which part of it to run.
 #[derive(Debug, Args)]
@@ -21,11 +23,20 @@ pub struct ReproduceArgs {
     /// `maze2d__dt__s1`, or `PROBLEM__report` (which requires every run to have finished).
     #[arg(long)]
     only: Option<String>,
+    /// Start no run that would not finish within this time from now (e.g. `2h30m`), judged by
+    /// the mean time of the study's finished runs of the same method (else of any method; the
+    /// first run always starts). Runs not started are named, the report waits for them, and
+    /// the same command goes on later.
+    #[arg(long, value_parser = humantime::parse_duration)]
+    stop_by: Option<Duration>,
 }
 
 /// Runs (or resumes) the study, or the part of it `--plan`, `--shard` or `--only` asks for.
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
-    let study = Study::new(args.study)?;
+    let mut study = Study::new(args.study)?;
+    if let Some(budget) = args.stop_by {
+        study = study.with_deadline(Deadline::after(budget));
+    }
     if args.plan {
         for job in study.jobs() {
             println!("{}", serde_json::to_string(&job)?);

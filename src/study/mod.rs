@@ -1,6 +1,7 @@
 //! The study: run configurations, training, zero-shot evaluation, presets, the job plan and
 //! the reports, as library functions over the workspace's crates.
 
+pub mod deadline;
 pub mod evaluate;
 pub mod lock;
 pub mod paper;
@@ -11,6 +12,7 @@ pub mod report;
 pub mod reproduce;
 pub mod train;
 
+pub use deadline::Deadline;
 pub use evaluate::EvalInputs;
 pub use plan::{Ablation, Part, RunSpec, Shard};
 pub use preset::Preset;

@@ -16,6 +16,7 @@ use eval::{EvalResults, Method};
 use model::{Policy, Precision};
 use physics_envs::{RewardVariant, Split};
 
+use super::deadline::{Deadline, expected_seconds};
 use super::evaluate::{EvalInputs, results_path, rollouts_dir, save_results};
 use super::lock::DirLock;
 use super::plan::{
@@ -127,6 +128,8 @@ pub struct Study {
     pub specs: Vec<RunSpec>,
     /// The directory of the expert dataset studied (given or generated).
     pub data: PathBuf,
+    /// When to stop starting runs, if ever (`--stop-by`).
+    deadline: Option<Deadline>,
 }
 
 impl Study {
@@ -199,7 +202,71 @@ impl Study {
             sac,
             specs,
             data,
+            deadline: None,
         })
+    }
+
+    /// The same study, starting only runs its finished runs say will end before `deadline`.
+    pub fn with_deadline(self, deadline: Deadline) -> Self {
+        Self {
+            deadline: Some(deadline),
+            ..self
+        }
+    }
+
+    /// The wall seconds (training plus evaluation) of every finished run, by method.
+    fn finished_durations(&self) -> anyhow::Result<Vec<(Method, f64)>> {
+        let mut out = Vec::new();
+        for spec in &self.specs {
+            if finished(&spec.dir)?.is_none() {
+                continue;
+            }
+            let stages = load_stages(&stages_path(&spec.dir))?;
+            let id = spec.id();
+            if let (Some(t), Some(e)) = (
+                stages.get(&format!("train {id}")),
+                stages.get(&format!("eval {id}")),
+            ) {
+                out.push((spec.method, t + e));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Runs `specs` in order; those not started because of the deadline are returned with the
+    /// seconds they were expected to take.
+    fn run_in_time(
+        &self,
+        specs: &[&RunSpec],
+        dataset: &Dataset,
+    ) -> anyhow::Result<Vec<(String, f64)>> {
+        let mut deferred = Vec::new();
+        for spec in specs {
+            if let Some(deadline) = &self.deadline
+                && finished(&spec.dir)?.is_none()
+            {
+                let expected = expected_seconds(&self.finished_durations()?, spec.method);
+                if !deadline.admits(expected) {
+                    deferred.push((spec.id(), expected.unwrap_or_default()));
+                    continue;
+                }
+            }
+            run_one(self, spec, dataset)?;
+        }
+        if !deferred.is_empty() {
+            let list: Vec<String> = deferred
+                .iter()
+                .map(|(id, s)| format!("{id} (~{:.0} min)", s / 60.0))
+                .collect();
+            eprintln!(
+                "--stop-by: {} run(s) not started, expected to outlast the {:.0} min left: {}; \
+                 the same command without --stop-by (or with a new one) goes on",
+                deferred.len(),
+                self.deadline.map_or(0.0, |d| d.left().as_secs_f64() / 60.0),
+                list.join(", ")
+            );
+        }
+        Ok(deferred)
     }
 
     /// The problem id.
@@ -526,10 +593,12 @@ impl Study {
         let selected: Vec<&RunSpec> = match part {
             Part::All => {
                 let dataset = self.ensure_data()?;
-                for spec in &self.specs {
-                    run_one(self, spec, &dataset)?;
+                let all: Vec<&RunSpec> = self.specs.iter().collect();
+                if self.run_in_time(&all, &dataset)?.is_empty() {
+                    return self.write_report(&dataset);
                 }
-                return self.write_report(&dataset);
+                eprintln!("the report waits for every run");
+                return Ok(());
             }
             Part::Shard(shard) => {
                 let selected = shard.select(&self.specs);
@@ -566,9 +635,7 @@ impl Study {
             }
         };
         let dataset = self.existing_data()?;
-        for spec in selected {
-            run_one(self, spec, &dataset)?;
-        }
+        self.run_in_time(&selected, &dataset)?;
         Ok(())
     }
 

@@ -28,6 +28,11 @@ pub fn stages_path(dir: &Path) -> PathBuf {
     dir.join("stages.json")
 }
 
+/// The keys of a run's two stages in its `stages.json`: `train ID` and `eval ID`.
+pub fn run_stage_keys(id: &str) -> [String; 2] {
+    [format!("train {id}"), format!("eval {id}")]
+}
+
 /// The stage times stored at `path`, or none yet.
 pub fn load_stages(path: &Path) -> anyhow::Result<StageTimes> {
     if path.exists() {

@@ -24,7 +24,7 @@ use super::plan::{
 };
 use super::preset::Preset;
 use super::progress::{bar, sac_bars};
-use super::report::{StageTimes, StudyReport, load_stages, stages_path};
+use super::report::{StageTimes, StudyReport, load_stages, run_stage_keys, stages_path};
 use super::train::{
     RunConfig, TrainOptions, check_settings, check_trained_on, run_config, train_run,
 };
@@ -218,16 +218,10 @@ impl Study {
     fn finished_durations(&self) -> anyhow::Result<Vec<(Method, f64)>> {
         let mut out = Vec::new();
         for spec in &self.specs {
-            if finished(&spec.dir)?.is_none() {
-                continue;
-            }
-            let stages = load_stages(&stages_path(&spec.dir))?;
-            let id = spec.id();
-            if let (Some(t), Some(e)) = (
-                stages.get(&format!("train {id}")),
-                stages.get(&format!("eval {id}")),
-            ) {
-                out.push((spec.method, t + e));
+            if finished(&spec.dir)?.is_some()
+                && let Some(secs) = run_seconds(spec)?
+            {
+                out.push((spec.method, secs));
             }
         }
         Ok(out)
@@ -241,17 +235,27 @@ impl Study {
         dataset: &Dataset,
     ) -> anyhow::Result<Vec<(String, f64)>> {
         let mut deferred = Vec::new();
+        let mut durations = match self.deadline {
+            Some(_) => self.finished_durations()?,
+            None => Vec::new(),
+        };
         for spec in specs {
-            if let Some(deadline) = &self.deadline
-                && finished(&spec.dir)?.is_none()
-            {
-                let expected = expected_seconds(&self.finished_durations()?, spec.method);
-                if !deadline.admits(expected) {
-                    deferred.push((spec.id(), expected.unwrap_or_default()));
-                    continue;
+            // only a run still to train is weighed against the deadline and informs later ones
+            let weighed = match &self.deadline {
+                Some(deadline) if finished(&spec.dir)?.is_none() => {
+                    let expected = expected_seconds(&durations, spec.method);
+                    if !deadline.admits(expected) {
+                        deferred.push((spec.id(), expected.unwrap_or_default()));
+                        continue;
+                    }
+                    true
                 }
-            }
+                _ => false,
+            };
             run_one(self, spec, dataset)?;
+            if weighed && let Some(secs) = run_seconds(spec)? {
+                durations.push((spec.method, secs));
+            }
         }
         if !deferred.is_empty() {
             let list: Vec<String> = deferred
@@ -470,6 +474,16 @@ impl Study {
     }
 }
 
+/// A run's training plus evaluation wall seconds from its `stages.json`, if both are stored.
+fn run_seconds(spec: &RunSpec) -> anyhow::Result<Option<f64>> {
+    let stages = load_stages(&stages_path(&spec.dir))?;
+    let [train, eval] = run_stage_keys(&spec.id());
+    Ok(stages
+        .get(&train)
+        .zip(stages.get(&eval))
+        .map(|(t, e)| t + e))
+}
+
 /// The run's stored results of both splits, if it finished.
 fn finished(dir: &Path) -> anyhow::Result<Option<BTreeMap<String, EvalResults>>> {
     let path = results_path(dir);
@@ -514,12 +528,13 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
     // the run's references are the study's expert data (`Study::train_args`)
     let refs = config.refs.as_ref().map(|_| expert);
     let name = spec.id();
+    let [train_stage, eval_stage] = run_stage_keys(&name);
     let path = stages_path(&spec.dir);
     let mut stages = load_stages(&path)?;
-    timed(&mut stages, &path, format!("train {name}"), || {
+    timed(&mut stages, &path, train_stage, || {
         train_run(&config, &spec.dir)
     })?;
-    timed(&mut stages, &path, format!("eval {name}"), || {
+    timed(&mut stages, &path, eval_stage, || {
         let trajectory = config.train.model.prompt.prompt_steps() > 0;
         for (split, episodes) in [
             (Split::Test, study.preset.test_episodes),

@@ -377,6 +377,16 @@ fn cheetah_vel_study_runs_on_sac_learner_data() {
     );
 }
 
+/// A cheetah-vel study of Task-DT on seed 1 (with `--preset smoke`).
+const CHEETAH_TASK_DT: [&str; 6] = [
+    "--env",
+    "cheetah-vel",
+    "--seeds",
+    "1",
+    "--methods",
+    "task-dt",
+];
+
 /// A smoke-budget `--ablation KIND` study of cheetah-vel, seed 1, with these methods.
 fn cheetah_ablation(out: &Path, kind: &str, methods: &str) {
     let args = [
@@ -445,6 +455,41 @@ fn cheetah_vel_data_quality_ablation_on_the_smoke_budget() {
         assert_eq!(c.scores.len(), 2);
         assert!(c.scores.values().flatten().all(|s| s.is_finite()));
     }
+    // `--data ROOT` studies that generation instead of making one: the same runs, the same scores
+    let root_arg = data.to_str().unwrap();
+    let given = root.path().join("given");
+    let task_dt = CHEETAH_TASK_DT;
+    let args = [
+        &task_dt[..],
+        &["--ablation", "data-quality", "--data", root_arg],
+    ]
+    .concat();
+    reproduce_with(&given, &args);
+    assert!(!given.join("data").exists());
+    for q in ["random", "medium", "expert"] {
+        let run = format!("runs/cheetah-vel__task-dt__{q}__s1/results.json");
+        let read = |dir: &Path| std::fs::read(dir.join(&run)).unwrap();
+        assert_eq!(read(&given), read(&out), "{q}");
+    }
+    let expert_only = data.join("expert");
+    let err = refused(
+        &[
+            &["reproduce", "--preset", "smoke"][..],
+            &task_dt,
+            &[
+                "--ablation",
+                "data-quality",
+                "--data",
+                expert_only.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+        &root.path().join("expert-only"),
+    );
+    assert!(
+        err.contains("takes the root of a generation with every quality"),
+        "{err}"
+    );
     let err = refused(
         &[
             "reproduce",
@@ -501,6 +546,62 @@ fn cheetah_vel_sparse_reward_ablation_on_the_smoke_budget() {
     let study = StudyResults::load(&out.join("results.json")).unwrap();
     let cells = &study.problems[0].sparse_reward;
     assert_eq!(cells.keys().collect::<Vec<_>>(), ["delayed", "dense"]);
+
+    // `--reuse`: the method comparison's Task-DT run on the same expert data is the ablation's
+    // dense-reward run, copied instead of trained; the delayed-reward run is trained.
+    let expert_dir = out.join("data/cheetah-vel-sac/expert");
+    let data = expert_dir.to_str().unwrap();
+    let plain = root.path().join("plain");
+    let one = CHEETAH_TASK_DT;
+    reproduce_with(&plain, &[&one[..], &["--data", data]].concat());
+    let again = root.path().join("again");
+    let o = Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .args([
+            "reproduce",
+            "--preset",
+            "smoke",
+            "--ablation",
+            "sparse-reward",
+        ])
+        .args(one)
+        .args(["--data", data, "--reuse"])
+        .arg(&plain)
+        .arg("--out")
+        .arg(&again)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("reused"), "{err}");
+    let results = |dir: &Path| std::fs::read(dir.join("results.json")).unwrap();
+    let reused = again.join("runs/cheetah-vel__task-dt__dense__s1");
+    let trained = plain.join("runs/cheetah-vel__task-dt__s1");
+    assert_eq!(results(&reused), results(&trained));
+    // the copy is what training here writes: the first ablation trained the same run itself
+    assert_eq!(
+        results(&reused),
+        results(&out.join("runs/cheetah-vel__task-dt__dense__s1"))
+    );
+    assert!(
+        again
+            .join("runs/cheetah-vel__task-dt__delayed__s1/results.json")
+            .exists()
+    );
+    assert!(
+        !err.contains("cheetah-vel__task-dt__delayed__s1: reused"),
+        "{err}"
+    );
+    let bad = refused(
+        &[
+            "reproduce",
+            "--env",
+            "cheetah-vel",
+            "--reuse",
+            "/nonexistent/study",
+        ],
+        &root.path().join("bad"),
+    );
+    assert!(bad.contains("not a study directory"), "{bad}");
     let err = refused(
         &[
             "reproduce",

@@ -10,6 +10,7 @@ pub mod preset;
 pub mod progress;
 pub mod report;
 pub mod reproduce;
+pub mod reuse;
 pub mod train;
 
 pub use deadline::Deadline;

@@ -25,6 +25,7 @@ use super::plan::{
 use super::preset::Preset;
 use super::progress::{bar, sac_bars};
 use super::report::{StageTimes, StudyReport, load_stages, run_stage_keys, stages_path};
+use super::reuse::copy_run;
 use super::train::{
     RunConfig, TrainOptions, check_settings, check_trained_on, run_config, train_run,
 };
@@ -74,9 +75,17 @@ pub struct StudyOptions {
     #[arg(long, value_enum)]
     pub precision: Option<Precision>,
     /// An existing expert dataset of this problem to study instead of generating one (e.g.
-    /// the `expert/` of `mpdt gen --env cheetah-vel --quality all`).
+    /// the `expert/` of `mpdt gen --env cheetah-vel --quality all`); for `--ablation
+    /// data-quality`, that generation's root (with `expert/`, `medium/` and `random/`).
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// A study directory whose finished runs this study takes instead of training them again:
+    /// the run of the same method and seed (`STUDY/runs/PROBLEM__METHOD__sSEED`), copied in if
+    /// its settings and training data equal this run's, as the method comparison's runs equal an
+    /// ablation's expert-data (data-quality) and dense-reward (sparse-reward) runs. Training is
+    /// deterministic, so the copy is what training here would write.
+    #[arg(long)]
+    pub reuse: Option<PathBuf>,
     /// Study directory: data/, runs/, report.md, results.json, plots.
     #[arg(long)]
     pub out: PathBuf,
@@ -94,6 +103,7 @@ impl StudyOptions {
             ablation: None,
             precision: None,
             data: None,
+            reuse: None,
             out: out.into(),
         }
     }
@@ -153,11 +163,6 @@ impl Study {
                  (cheetah-vel, ant-dir); {} has a scripted expert",
                 args.env
             );
-            anyhow::ensure!(
-                args.data.is_none(),
-                "--ablation data-quality generates its own data (all three qualities); --data \
-                 takes one expert dataset"
-            );
         }
         if ablation == Some(Ablation::SparseReward) {
             let spec = problem.spec();
@@ -168,6 +173,13 @@ impl Study {
                  (ml1-*, ml10, cheetah-vel, ant-dir); {} has {:?}",
                 args.env,
                 spec.reward_variants
+            );
+        }
+        if let Some(dir) = &args.reuse {
+            anyhow::ensure!(
+                dir.join("runs").is_dir(),
+                "--reuse {}: not a study directory (it has no runs/)",
+                dir.display()
             );
         }
         let methods: Vec<Method> = match (&args.methods, ablation) {
@@ -227,6 +239,41 @@ impl Study {
         Ok(out)
     }
 
+    /// Copies `spec`'s run from the `--reuse` study if that study finished the run of the same
+    /// method and seed with the same settings on the same data. A run already started here goes
+    /// on here.
+    fn reuse(&self, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()> {
+        let Some(other) = &self.args.reuse else {
+            return Ok(());
+        };
+        let _lock = DirLock::try_acquire(&spec.dir)?;
+        let name = format!("{}__{}__s{}", self.args.env, spec.method.id(), spec.seed);
+        let from = other.join("runs").join(name);
+        if spec.dir.exists() || finished(&from)?.is_none() {
+            return Ok(());
+        }
+        let own = own_data(self, spec)?;
+        let dataset = own.as_ref().unwrap_or(expert);
+        let config = run_config(&self.train_args(spec), dataset)?;
+        if let Err(why) =
+            check_settings(&from, &config).and_then(|_| check_trained_on(&from, dataset))
+        {
+            eprintln!(
+                "{}: trained here, not reused from {}: {why:#}",
+                spec.id(),
+                from.display()
+            );
+            return Ok(());
+        }
+        copy_run(&from, &spec.dir)?;
+        eprintln!(
+            "{}: reused {} (the same settings and data)",
+            spec.dir.display(),
+            from.display()
+        );
+        Ok(())
+    }
+
     /// Runs `specs` in order; those not started because of the deadline are returned with the
     /// seconds they were expected to take.
     fn run_in_time(
@@ -240,6 +287,7 @@ impl Study {
             None => Vec::new(),
         };
         for spec in specs {
+            self.reuse(spec, dataset)?;
             // only a run still to train is weighed against the deadline and informs later ones
             let weighed = match &self.deadline {
                 Some(deadline) if finished(&spec.dir)?.is_none() => {
@@ -283,9 +331,11 @@ impl Study {
         &self.args.out
     }
 
-    /// The expert dataset's directory: SAC problems study the `expert/` of a generation root.
+    /// The expert dataset's directory: SAC problems study the `expert/` of a generation root
+    /// (the given one in the data-quality ablation).
     fn expert_dir(&self) -> PathBuf {
-        if self.args.data.is_none() && self.sac {
+        let root = self.args.data.is_none() || self.ablation == Some(Ablation::DataQuality);
+        if root && self.sac {
             self.data.join("expert")
         } else {
             self.data.clone()
@@ -339,22 +389,36 @@ impl Study {
     }
 
     /// The stored dataset if it is this study's: the given `--data` (which must be the
-    /// problem's expert data), else a generated one of the preset's size.
+    /// problem's expert data, or in the data-quality ablation a generation root with every
+    /// quality), else a generated one of the preset's size.
     fn stored_data(&self) -> anyhow::Result<Option<Dataset>> {
         let problem = &self.args.env;
         let expert = self.expert_dir();
         if self.args.data.is_some() {
-            let ds =
-                Dataset::open(&expert).with_context(|| format!("--data {}", expert.display()))?;
-            let m = ds.manifest();
-            anyhow::ensure!(
-                m.problem == *problem && m.quality == "expert",
-                "--data {}: a {} {} dataset, not {problem} expert data",
-                expert.display(),
-                m.problem,
-                m.quality
-            );
-            return Ok(Some(ds));
+            let given = |dir: &Path, quality: Quality| -> anyhow::Result<Dataset> {
+                let ds = Dataset::open(dir).with_context(|| format!("--data {}", dir.display()))?;
+                let m = ds.manifest();
+                anyhow::ensure!(
+                    m.problem == *problem && m.quality == quality.to_string(),
+                    "--data {}: a {} {} dataset, not {problem} {quality} data",
+                    dir.display(),
+                    m.problem,
+                    m.quality
+                );
+                Ok(ds)
+            };
+            if self.ablation == Some(Ablation::DataQuality) {
+                for q in ABLATION_QUALITIES {
+                    given(&self.data.join(q.to_string()), q).with_context(|| {
+                        format!(
+                            "--data {}: the data-quality ablation takes the root of a \
+                             generation with every quality (`mpdt gen --quality all`)",
+                            self.data.display()
+                        )
+                    })?;
+                }
+            }
+            return given(&expert, Quality::Expert).map(Some);
         }
         let Ok(ds) = Dataset::open(&expert) else {
             return Ok(None);
@@ -507,15 +571,20 @@ fn timed<T>(
     Ok(out)
 }
 
+/// An ablation's run on other data than the study's expert data (medium, random, delayed):
+/// that dataset, with its own prompts and reward.
+fn own_data(study: &Study, spec: &RunSpec) -> anyhow::Result<Option<Dataset>> {
+    let data = study.run_data(spec);
+    Ok((data != study.expert_dir())
+        .then(|| Dataset::open(&data))
+        .transpose()?)
+}
+
 /// Trains and evaluates one run unless it finished, holding the run's lock throughout; its
 /// stage times go to the run's own `stages.json`, so parallel shards never share a file.
 fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()> {
     let _lock = DirLock::try_acquire(&spec.dir)?;
-    // an ablation's run on other data (medium, random, delayed): its own prompts and reward
-    let data = study.run_data(spec);
-    let own = (data != study.expert_dir())
-        .then(|| Dataset::open(&data))
-        .transpose()?;
+    let own = own_data(study, spec)?;
     let dataset = own.as_ref().unwrap_or(expert);
     let config: RunConfig = run_config(&study.train_args(spec), dataset)?;
     if finished(&spec.dir)?.is_some() {

@@ -61,6 +61,11 @@ fn maze2d_study_end_to_end() {
         5,
         "the first seed's only"
     );
+    assert!(
+        out.join("runs/maze2d__dt__s1/rollouts").is_dir()
+            && !out.join("runs/maze2d__dt__s6/rollouts").exists(),
+        "only the first seed's runs record a film"
+    );
 
     // Every cell of both tables is a finite score whose text in the report is what results.json holds.
     let maze = study

@@ -611,9 +611,11 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
         ] {
             let policy = Policy::load(&spec.dir.join("checkpoint.safetensors"))?;
             let inputs = EvalInputs::load(dataset, refs, split, trajectory)?;
-            // the film of the report: the first unseen task's first scored episode
+            // the film of the report: the first seed's first unseen task's first scored
+            // episode (the report shows no other seed's, so they are not recorded)
+            let first_seed = study.preset.seeds.first() == Some(&spec.seed);
             let mut recorder = match split {
-                Split::Test => {
+                Split::Test if first_seed => {
                     let choice = RecordChoice {
                         episodes: 1,
                         tasks: Some(inputs.task_indices().into_iter().take(1).collect()),
@@ -627,7 +629,7 @@ fn run_one(study: &Study, spec: &RunSpec, expert: &Dataset) -> anyhow::Result<()
                         choice,
                     ))
                 }
-                Split::Train => None,
+                _ => None,
             };
             let results = inputs.evaluate(&config.problem, policy, episodes, 0, &mut recorder)?;
             eprintln!(

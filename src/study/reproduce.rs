@@ -30,6 +30,12 @@ use super::train::{
     RunConfig, TrainOptions, check_settings, check_trained_on, run_config, train_run,
 };
 
+/// The most iterations a study's run goes between checkpoints. A run killed between two
+/// loses at most these: 500 gradient steps, under 25 minutes at the costliest problem's
+/// paper-size step on two cores. The presets checkpoint at every learning-curve point, which
+/// under `paper` is 500 iterations (about 2 h on maze2d); the other presets' points are closer.
+const MAX_CHECKPOINT_ITERS: u64 = 50;
+
 /// The methods the paper compares on `problem` (those with an unseen-task score in its
 /// tables), or all five for a problem the paper does not have.
 fn paper_methods(problem: &str) -> Vec<Method> {
@@ -372,7 +378,7 @@ impl Study {
             seed: spec.seed,
             hidden: preset.hidden,
             layers: preset.layers,
-            checkpoint_every: preset.eval_every.max(1),
+            checkpoint_every: preset.eval_every.clamp(1, MAX_CHECKPOINT_ITERS),
             eval_every: preset.eval_every,
             eval_episodes: preset.curve_episodes,
             precision: preset.precision,

@@ -35,7 +35,20 @@ fn clap_one_line(e: &clap::Error) -> String {
         .join(" ")
 }
 
+/// Ends the process quietly on SIGPIPE when its output is closed early, as other Unix tools do
+/// (`mpdt reproduce --plan | head`), instead of panicking in `println!`: the Rust runtime
+/// ignores SIGPIPE, so a write to a closed pipe returns an error.
+#[cfg(unix)]
+fn die_on_sigpipe() {
+    // SAFETY: resets one signal's disposition to the default before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    die_on_sigpipe();
     let args = match cli::Cli::try_parse() {
         Ok(args) => args,
         Err(e) if e.use_stderr() => {

@@ -520,3 +520,22 @@ fn eval_records_the_chosen_episodes() {
     assert_eq!(sidecar["task"], 6);
     assert!(sidecar["frames"].as_u64().unwrap() >= 2, "{sidecar}");
 }
+
+/// Output into a pipe whose reader is gone (`mpdt … | head` after head exits) ends mpdt by
+/// SIGPIPE, as other Unix tools, not with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mpdt"))
+        .arg("info")
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{err}");
+}

@@ -54,6 +54,13 @@ impl RunSpec {
     }
 }
 
+/// The directory name (and job id) of a study's run: `{problem}__{label}__s{seed}`, where the
+/// label is the method id, with the prompt length or the ablation's data when the study varies
+/// them (`task-learned-dt-L15`, `task-dt__medium`).
+pub fn run_name(problem: &str, label: &str, seed: u64) -> String {
+    format!("{problem}__{label}__s{seed}")
+}
+
 /// The runs of a study, in the order they are trained and reported: seeds outer, methods (or
 /// the ablation's prompt lengths; qualities, then methods) inner.
 pub fn run_specs(
@@ -76,7 +83,7 @@ pub fn run_specs(
                         quality: None,
                         reward: None,
                         seed,
-                        dir: runs.join(format!("{problem}__task-learned-dt-L{len}__s{seed}")),
+                        dir: runs.join(run_name(problem, &format!("task-learned-dt-L{len}"), seed)),
                     });
                 }
             }
@@ -94,7 +101,11 @@ pub fn run_specs(
                             quality,
                             reward,
                             seed,
-                            dir: runs.join(format!("{problem}__{}{data}__s{seed}", method.id())),
+                            dir: runs.join(run_name(
+                                problem,
+                                &format!("{}{data}", method.id()),
+                                seed,
+                            )),
                         });
                     }
                 }

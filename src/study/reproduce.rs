@@ -20,7 +20,8 @@ use super::deadline::{Deadline, expected_seconds};
 use super::evaluate::{EvalInputs, results_path, rollouts_dir, save_results};
 use super::lock::DirLock;
 use super::plan::{
-    ABLATION_QUALITIES, Ablation, Job, Part, RunSpec, data_job_id, jobs, report_job_id, run_specs,
+    ABLATION_QUALITIES, Ablation, Job, Part, RunSpec, data_job_id, jobs, report_job_id, run_name,
+    run_specs,
 };
 use super::preset::Preset;
 use super::progress::{bar, sac_bars};
@@ -253,7 +254,8 @@ impl Study {
             return Ok(());
         };
         let _lock = DirLock::try_acquire(&spec.dir)?;
-        let name = format!("{}__{}__s{}", self.args.env, spec.method.id(), spec.seed);
+        // the method comparison's run of this method and seed
+        let name = run_name(&self.args.env, spec.method.id(), spec.seed);
         let from = other.join("runs").join(name);
         if spec.dir.exists() || finished(&from)?.is_none() {
             return Ok(());
@@ -414,7 +416,11 @@ impl Study {
                 Ok(ds)
             };
             if self.ablation == Some(Ablation::DataQuality) {
-                for q in ABLATION_QUALITIES {
+                // the expert data are checked below, as in every study
+                for q in ABLATION_QUALITIES
+                    .into_iter()
+                    .filter(|&q| q != Quality::Expert)
+                {
                     given(&self.data.join(q.to_string()), q).with_context(|| {
                         format!(
                             "--data {}: the data-quality ablation takes the root of a \

@@ -22,6 +22,7 @@
 //! of `(seed, s)`, and every parallel split depends only on shapes, so the weights are
 //! bit-identical for any rayon thread count and across stop/resume.
 mod adamw;
+mod avx512_bf16;
 mod batch;
 mod bench;
 mod checkpoint;

@@ -9,15 +9,19 @@
 //! Every product goes through [`product`], which runs it on the [`Kernel`] the run's precision
 //! resolved to.
 
+use crate::avx512_bf16;
 use crate::precision::Kernel;
 use crate::scalar::Scalar;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
+use std::any::TypeId;
 
 /// `out (=|+=) alpha · a · b` on `kernel`, sequentially (`Par::Seq`), leaving the vector upper
 /// state clean. [`Kernel::Bf16Portable`] multiplies bf16-rounded copies of `a` and `b` with f32
-/// accumulation, the exact reference of a hardware bf16 kernel up to summation order.
+/// accumulation, the exact reference of a hardware bf16 kernel up to summation order;
+/// [`Kernel::Avx512Bf16`] is that hardware kernel for `f32` (the `f64` gradient-check builds run
+/// the portable reference instead).
 pub fn product<T: Scalar>(
     kernel: Kernel,
     out: MatMut<'_, T>,
@@ -26,14 +30,53 @@ pub fn product<T: Scalar>(
     b: MatRef<'_, T>,
     alpha: T,
 ) {
-    if kernel.rounds() {
-        let a = rounded(a);
-        let b = rounded(b);
-        matmul(out, acc, a.as_ref(), b.as_ref(), alpha, Par::Seq);
-    } else {
-        matmul(out, acc, a, b, alpha, Par::Seq);
+    match kernel {
+        Kernel::F32 => matmul(out, acc, a, b, alpha, Par::Seq),
+        Kernel::Avx512Bf16 if TypeId::of::<T>() == TypeId::of::<f32>() => {
+            // SAFETY: `T` is `f32`, so the views are reinterpreted as what they are.
+            let (out, a, b, alpha) =
+                unsafe { (cast_mut(out), cast(a), cast(b), *(&raw const alpha).cast()) };
+            avx512_bf16::product(out, acc, a, b, alpha);
+        }
+        Kernel::Bf16Portable | Kernel::Avx512Bf16 => {
+            let a = rounded(a);
+            let b = rounded(b);
+            matmul(out, acc, a.as_ref(), b.as_ref(), alpha, Par::Seq);
+        }
     }
     clear_upper_state();
+}
+
+/// `m` as a view of `U`.
+///
+/// # Safety
+/// `T` and `U` must be the same type.
+unsafe fn cast<T, U>(m: MatRef<'_, T>) -> MatRef<'_, U> {
+    unsafe {
+        MatRef::from_raw_parts(
+            m.as_ptr().cast(),
+            m.nrows(),
+            m.ncols(),
+            m.row_stride(),
+            m.col_stride(),
+        )
+    }
+}
+
+/// `m` as a mutable view of `U`.
+///
+/// # Safety
+/// `T` and `U` must be the same type.
+unsafe fn cast_mut<T, U>(m: MatMut<'_, T>) -> MatMut<'_, U> {
+    unsafe {
+        MatMut::from_raw_parts_mut(
+            m.as_ptr_mut().cast(),
+            m.nrows(),
+            m.ncols(),
+            m.row_stride(),
+            m.col_stride(),
+        )
+    }
 }
 
 /// A bf16-rounded copy of `m`.

@@ -9,9 +9,11 @@
 //!
 //! Kernels: [`Kernel::F32`] is faer's f32 GEMM. [`Kernel::Bf16Portable`] is the exact reference of
 //! any bf16 kernel and runs on every CPU: it rounds the operands and calls the same faer f32 GEMM,
-//! so its results equal a hardware bf16 kernel's up to f32 summation order. It is slower than
-//! f32 (it copies operands); AMX (`tdpbf16ps`) and AVX512-BF16 (`vdpbf16ps`) kernels, the ones that
-//! would be faster, are not written yet, so `auto` resolves to f32 everywhere for now.
+//! so its results equal a hardware bf16 kernel's up to f32 summation order; it is slower than f32
+//! (it copies operands). [`Kernel::Avx512Bf16`] is the hardware kernel (`vdpbf16ps`) where the CPU
+//! has AVX512-BF16; on an AMD EPYC Zen 5 it multiplies the DT's linear-layer shapes 1.6–1.9× as
+//! fast as faer's f32 (docs/performance.md). An AMX (`tdpbf16ps`) kernel is not written: no
+//! machine this was developed on had AMX.
 
 use serde::{Deserialize, Serialize};
 
@@ -25,7 +27,7 @@ pub enum Precision {
     F32,
     /// bf16 operands with f32 accumulation in the linear and attention products.
     Bf16,
-    /// bf16 where this CPU has a bf16 kernel faster than f32 (none exists yet), f32 otherwise.
+    /// f32 for now on every CPU (see [`Precision::resolve`]).
     Auto,
 }
 
@@ -38,6 +40,8 @@ pub enum Kernel {
     F32,
     /// bf16-rounded operands through faer's f32 GEMM: the portable bf16 reference.
     Bf16Portable,
+    /// `vdpbf16ps` on AVX512-BF16 CPUs (AMD Zen 4/5, Intel Cooper Lake and later).
+    Avx512Bf16,
 }
 
 impl Precision {
@@ -50,13 +54,16 @@ impl Precision {
         }
     }
 
-    /// The kernel this precision runs on this CPU. `bf16` always runs (on the portable kernel
-    /// where no hardware kernel exists); `auto` picks a bf16 kernel only where one is faster than
-    /// f32, and since no hardware bf16 kernel exists yet that is nowhere: f32 on every CPU. The
-    /// CPU's features ([`crate::CpuFeatures`]) will decide once AMX or AVX512-BF16 kernels exist.
+    /// The kernel this precision runs on this CPU. `bf16` always runs: on the AVX512-BF16
+    /// kernel where the CPU has it, on the portable kernel elsewhere. `auto` stays f32 even where
+    /// the hardware kernel is faster: the `standard` preset asks for `auto`, and its studies are
+    /// resumed on whatever machine a session gets, so resolving `auto` per machine would train
+    /// one study's runs on different kernels. It may pick bf16 once a study pins the kernel its
+    /// first run resolved.
     pub fn resolve(self) -> Kernel {
         match self {
             Self::F32 | Self::Auto => Kernel::F32,
+            Self::Bf16 if crate::avx512_bf16::available() => Kernel::Avx512Bf16,
             Self::Bf16 => Kernel::Bf16Portable,
         }
     }
@@ -68,6 +75,7 @@ impl Kernel {
         match self {
             Self::F32 => "faer-f32",
             Self::Bf16Portable => "bf16-portable",
+            Self::Avx512Bf16 => "avx512bf16",
         }
     }
 
@@ -75,7 +83,7 @@ impl Kernel {
     pub fn precision(self) -> Precision {
         match self {
             Self::F32 => Precision::F32,
-            Self::Bf16Portable => Precision::Bf16,
+            Self::Bf16Portable | Self::Avx512Bf16 => Precision::Bf16,
         }
     }
 
@@ -90,12 +98,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn f32_and_auto_stay_f32_and_bf16_always_runs() {
+    fn f32_and_auto_stay_f32_and_bf16_runs_on_the_hardware_kernel_where_there_is_one() {
+        let hardware = crate::avx512_bf16::available();
+        eprintln!("AVX512-BF16 kernel available: {hardware}");
         assert_eq!(Precision::F32.resolve(), Kernel::F32);
         assert_eq!(Precision::Auto.resolve(), Kernel::F32);
-        assert_eq!(Precision::Bf16.resolve(), Kernel::Bf16Portable);
+        let bf16 = if hardware {
+            Kernel::Avx512Bf16
+        } else {
+            Kernel::Bf16Portable
+        };
+        assert_eq!(Precision::Bf16.resolve(), bf16);
         assert_eq!(Kernel::Bf16Portable.precision(), Precision::Bf16);
-        assert!(!Kernel::F32.rounds());
+        assert_eq!(Kernel::Avx512Bf16.precision(), Precision::Bf16);
+        assert!(!Kernel::F32.rounds() && Kernel::Avx512Bf16.rounds());
     }
 
     #[test]

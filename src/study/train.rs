@@ -85,8 +85,9 @@ pub struct TrainOptions {
     #[arg(long, default_value_t = 100)]
     pub checkpoint_every: u64,
     /// Arithmetic of the linear and attention products: f32 (the exact reference), bf16
-    /// (bf16 operands, f32 accumulation, everything else f32) or auto (bf16 where a bf16 kernel
-    /// is faster than f32 on this CPU: none is yet, so f32).
+    /// (bf16 operands, f32 accumulation, everything else f32; the AVX512-BF16 kernel where the
+    /// CPU has it) or auto (f32 for now, so that a study resumed on another machine keeps one
+    /// kernel).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
     pub precision: Precision,
     /// Evaluate zero-shot on the test tasks every this many iterations (0: never); the

@@ -379,37 +379,65 @@ mod x86 {
     }
 
     /// [`pack_b`] of one block `b [kc × nc]` whose columns are contiguous: each column's pairs are
-    /// adjacent values, converted 16 pairs at a time and scattered down the block's `[kcp][NR]`
-    /// rows.
+    /// adjacent values, so 16 columns × 16 pairs are converted as 16 rows and transposed.
     #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
     unsafe fn pack_b_cols(blk: &mut [u32], b: MatRef<'_, f32>, kcp: usize) {
         unsafe {
             let (kc, nc) = (b.nrows(), b.ncols());
-            let down = _mm512_mullo_epi32(
-                _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
-                _mm512_set1_epi32(NR as i32),
-            );
-            for c in 0..NR {
-                if c >= nc {
-                    for dst in blk.chunks_exact_mut(NR) {
-                        dst[c] = 0;
-                    }
-                    continue;
-                }
-                let src = b.col(c).as_ptr();
+            for c0 in [0, 16] {
                 for q in 0..kcp.div_ceil(16) {
                     let v0 = 32 * q;
-                    let lo = _mm512_maskz_loadu_ps(lanes(kc - v0), src.add(v0));
-                    let hi = _mm512_maskz_loadu_ps(
-                        lanes(kc.saturating_sub(v0 + 16)),
-                        src.wrapping_add(v0 + 16),
-                    );
-                    let v: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
-                    let base = blk.as_mut_ptr().add(16 * q * NR + c);
-                    _mm512_mask_i32scatter_epi32::<4>(base.cast(), lanes(kcp - 16 * q), down, v);
+                    let mut rows = [_mm512_setzero_si512(); 16];
+                    for (i, row) in rows.iter_mut().enumerate().take(nc.saturating_sub(c0)) {
+                        let src = b.col(c0 + i).as_ptr();
+                        let lo = _mm512_maskz_loadu_ps(lanes(kc - v0), src.add(v0));
+                        let rest = lanes(kc.saturating_sub(v0 + 16));
+                        let hi = _mm512_maskz_loadu_ps(rest, src.wrapping_add(v0 + 16));
+                        *row =
+                            std::mem::transmute::<__m512bh, __m512i>(_mm512_cvtne2ps_pbh(hi, lo));
+                    }
+                    let pairs = transpose16(rows);
+                    for (p, v) in pairs.iter().enumerate().take(kcp - 16 * q) {
+                        let dst = blk.as_mut_ptr().add((16 * q + p) * NR + c0);
+                        _mm512_storeu_si512(dst.cast(), *v);
+                    }
                 }
             }
         }
+    }
+
+    /// The transpose of a 16 × 16 matrix of 32-bit values held as 16 rows: 32- and 64-bit unpacks
+    /// within 128-bit lanes, then two rounds of lane shuffles.
+    #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+    #[inline]
+    unsafe fn transpose16(r: [__m512i; 16]) -> [__m512i; 16] {
+        let mut t = [_mm512_setzero_si512(); 16];
+        for i in 0..8 {
+            t[2 * i] = _mm512_unpacklo_epi32(r[2 * i], r[2 * i + 1]);
+            t[2 * i + 1] = _mm512_unpackhi_epi32(r[2 * i], r[2 * i + 1]);
+        }
+        // u[4g + s]: in lane L, column 4L + s of rows 4g..4g + 4
+        let mut u = [_mm512_setzero_si512(); 16];
+        for g in 0..4 {
+            let (lo, hi) = (t[4 * g], t[4 * g + 1]);
+            let (lo2, hi2) = (t[4 * g + 2], t[4 * g + 3]);
+            u[4 * g] = _mm512_unpacklo_epi64(lo, lo2);
+            u[4 * g + 1] = _mm512_unpackhi_epi64(lo, lo2);
+            u[4 * g + 2] = _mm512_unpacklo_epi64(hi, hi2);
+            u[4 * g + 3] = _mm512_unpackhi_epi64(hi, hi2);
+        }
+        let mut out = [_mm512_setzero_si512(); 16];
+        for s in 0..4 {
+            let even_a = _mm512_shuffle_i32x4::<0x88>(u[s], u[4 + s]);
+            let odd_a = _mm512_shuffle_i32x4::<0xdd>(u[s], u[4 + s]);
+            let even_b = _mm512_shuffle_i32x4::<0x88>(u[8 + s], u[12 + s]);
+            let odd_b = _mm512_shuffle_i32x4::<0xdd>(u[8 + s], u[12 + s]);
+            out[s] = _mm512_shuffle_i32x4::<0x88>(even_a, even_b);
+            out[8 + s] = _mm512_shuffle_i32x4::<0xdd>(even_a, even_b);
+            out[4 + s] = _mm512_shuffle_i32x4::<0x88>(odd_a, odd_b);
+            out[12 + s] = _mm512_shuffle_i32x4::<0xdd>(odd_a, odd_b);
+        }
+        out
     }
 
     /// The pair (`m[r, c]`, `m[r, c+1]`) as one 32-bit slot, zero past column `cols`.

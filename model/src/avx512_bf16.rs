@@ -265,6 +265,24 @@ mod x86 {
         }
     }
 
+    /// The bf16 roundings of the `min(left, 32)` contiguous values at `src`, zero past them, in
+    /// order: 16 pairs of consecutive values.
+    #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+    #[inline]
+    unsafe fn run_pairs(src: *const f32, left: usize) -> __m512i {
+        unsafe {
+            let (lo, hi) = if left >= 32 {
+                (_mm512_loadu_ps(src), _mm512_loadu_ps(src.add(16)))
+            } else {
+                // a masked-off lane is not read, so its address may lie past the run
+                let hi =
+                    _mm512_maskz_loadu_ps(lanes(left.saturating_sub(16)), src.wrapping_add(16));
+                (_mm512_maskz_loadu_ps(lanes(left), src), hi)
+            };
+            std::mem::transmute::<__m512bh, __m512i>(_mm512_cvtne2ps_pbh(hi, lo))
+        }
+    }
+
     /// Packs `a [mr × kc]` row-major, row `r` at `ap[r·KCP..]`, zero rows up to `MR`.
     #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
     unsafe fn pack_a_rows(ap: &mut [u32], a: MatRef<'_, f32>, kcp: usize) {
@@ -276,23 +294,9 @@ mod x86 {
                     dst.fill(0);
                 } else if a.col_stride() == 1 {
                     let src = a.row(r).as_ptr();
-                    // 16 pairs = 32 consecutive values of the row; the last chunk is masked and
-                    // zero past the row's end
-                    let full = kc / 32;
-                    for q in 0..full {
-                        let lo = _mm512_loadu_ps(src.add(32 * q));
-                        let hi = _mm512_loadu_ps(src.add(32 * q + 16));
-                        let v: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
-                        _mm512_storeu_si512(dst.as_mut_ptr().add(16 * q).cast(), v);
-                    }
-                    let c0 = 32 * full;
-                    if c0 < kc {
-                        let lo = _mm512_maskz_loadu_ps(lanes(kc - c0), src.add(c0));
-                        let rest = kc.saturating_sub(c0 + 16);
-                        let hi = _mm512_maskz_loadu_ps(lanes(rest), src.wrapping_add(c0 + 16));
-                        let v: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
-                        let tail = dst.as_mut_ptr().add(16 * full);
-                        _mm512_mask_storeu_epi32(tail.cast(), lanes(kcp - 16 * full), v);
+                    for (q, d) in dst.chunks_mut(16).enumerate() {
+                        let v = run_pairs(src.add(32 * q), kc - 32 * q);
+                        _mm512_mask_storeu_epi32(d.as_mut_ptr().cast(), lanes(d.len()), v);
                     }
                 } else {
                     for (p, d) in dst.iter_mut().enumerate() {
@@ -389,12 +393,7 @@ mod x86 {
                     let v0 = 32 * q;
                     let mut rows = [_mm512_setzero_si512(); 16];
                     for (i, row) in rows.iter_mut().enumerate().take(nc.saturating_sub(c0)) {
-                        let src = b.col(c0 + i).as_ptr();
-                        let lo = _mm512_maskz_loadu_ps(lanes(kc - v0), src.add(v0));
-                        let rest = lanes(kc.saturating_sub(v0 + 16));
-                        let hi = _mm512_maskz_loadu_ps(rest, src.wrapping_add(v0 + 16));
-                        *row =
-                            std::mem::transmute::<__m512bh, __m512i>(_mm512_cvtne2ps_pbh(hi, lo));
+                        *row = run_pairs(b.col(c0 + i).as_ptr().add(v0), kc - v0);
                     }
                     let pairs = transpose16(rows);
                     for (p, v) in pairs.iter().enumerate().take(kcp - 16 * q) {
